@@ -1,0 +1,310 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "options.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <functional>
+#include <sstream>
+
+namespace ssdo_cli {
+
+namespace {
+
+// One row of the option table. `apply` returns "" or an error message.
+struct OptionDef {
+    const char* names;  // "-o|--output"
+    const char* arg;    // "" for a flag
+    std::string def;    // default, as --help prints it
+    const char* help;
+    std::function<std::string(Options&, const std::string&)> apply;
+};
+
+std::string parse_float(const std::string& s, float& out, const char* what)
+{
+    char* end = nullptr;
+    double v = std::strtod(s.c_str(), &end);
+    if (s.empty() || *end || !std::isfinite(v))
+        return std::string(what) + " needs a number, got '" + s + "'";
+    out = float(v);
+    return "";
+}
+
+std::string parse_int(const std::string& s, int& out, const char* what)
+{
+    char* end = nullptr;
+    long v = std::strtol(s.c_str(), &end, 10);
+    if (s.empty() || *end || v < -1000000000L || v > 1000000000L)
+        return std::string(what) + " needs a whole number, got '" + s + "'";
+    out = int(v);
+    return "";
+}
+
+std::string parse_rgb(const std::string& s, float rgb[3])
+{
+    std::stringstream ss(s);
+    std::string item;
+    int k = 0;
+    while (std::getline(ss, item, ',')) {
+        if (k >= 3)
+            return "--env-color needs R,G,B";
+        if (auto e = parse_float(item, rgb[k], "--env-color"); !e.empty())
+            return e;
+        ++k;
+    }
+    if (k == 1)
+        rgb[1] = rgb[2] = rgb[0];
+    else if (k != 3)
+        return "--env-color needs R,G,B";
+    return "";
+}
+
+std::string fmt(float v)
+{
+    std::ostringstream os;
+    os << v;
+    return os.str();
+}
+
+const std::vector<OptionDef>& table()
+{
+    static const ssdo::Settings d;
+    static const std::vector<OptionDef> t = {
+        {"-o|--output", "FILE", "", "output EXR (run), or the AOV EXR to write (scene)",
+         [](Options& o, const std::string& v) { o.output = v; return std::string(); }},
+        {"--radius", "R", fmt(d.radius), "sampling radius r_max, world units (as a ray-traced AO distance)",
+         [](Options& o, const std::string& v) { return parse_float(v, o.settings.radius, "--radius"); }},
+        {"--samples", "N", std::to_string(d.samples), "directions per interleave block (each pixel takes N/M²)",
+         [](Options& o, const std::string& v) { return parse_int(v, o.settings.samples, "--samples"); }},
+        {"--interleave", "M", std::to_string(d.interleave), "interleaved sampling block size M×M (1 = off)",
+         [](Options& o, const std::string& v) { return parse_int(v, o.settings.interleave, "--interleave"); }},
+        {"--line", "K", std::to_string(d.line_steps), "depth tests per direction (samples on a line)",
+         [](Options& o, const std::string& v) { return parse_int(v, o.settings.line_steps, "--line"); }},
+        {"--blur", "on|off", d.blur ? "on" : "off", "geometry-aware blur after interleaving",
+         [](Options& o, const std::string& v) {
+             if (v != "on" && v != "off")
+                 return std::string("--blur takes on or off, got '") + v + "'";
+             o.settings.blur = v == "on";
+             return std::string();
+         }},
+        {"--blur-radius", "PX", std::to_string(d.blur_radius), "blur half-width in pixels (0 = from --interleave)",
+         [](Options& o, const std::string& v) { return parse_int(v, o.settings.blur_radius, "--blur-radius"); }},
+        {"--bias", "F", fmt(d.bias), "occlusion bias, fraction of the radius",
+         [](Options& o, const std::string& v) { return parse_float(v, o.settings.bias, "--bias"); }},
+        {"--range-check", "F", fmt(d.range_check), "occluders farther than F·radius in front do not occlude",
+         [](Options& o, const std::string& v) { return parse_float(v, o.settings.range_check, "--range-check"); }},
+        {"--sender-area", "auto|paper|A", "auto",
+         "bounce sender area: matched to the sampling (auto), the paper's π·r²/N, or A world units²",
+         [](Options& o, const std::string& v) {
+             using SA = ssdo::Settings::SenderArea;
+             if (v == "auto" || v == "paper") {
+                 o.settings.sender_mode = v == "auto" ? SA::Auto : SA::Paper;
+                 return std::string();
+             }
+             o.settings.sender_mode = SA::Fixed;
+             return parse_float(v, o.settings.sender_area, "--sender-area");
+         }},
+        {"--effects", "LIST", ssdo::format_effects(d.effects), "effects to compute: ao,direct,indirect or all",
+         [](Options& o, const std::string& v) {
+             auto st = ssdo::parse_effects(v, o.settings.effects);
+             return st ? std::string() : "--effects: " + st.message();
+         }},
+        {"--multibounce", "", "off", "apply the Jimenez et al. 2016 multibounce fit to SSAO",
+         [](Options& o, const std::string&) { o.settings.multibounce = true; return std::string(); }},
+        {"--bent", "", "off", "also write the bent normal layer SSDO_bent",
+         [](Options& o, const std::string&) { o.settings.bent_normals = true; return std::string(); }},
+        {"--beauty-direct", "", "off", "add the renderer's direct light to SSDO_beauty",
+         [](Options& o, const std::string&) { o.settings.beauty_include_direct = true; return std::string(); }},
+        {"--seed", "S", std::to_string(d.seed), "seed of the sampling pattern (frame-independent)",
+         [](Options& o, const std::string& v) {
+             int s = 0;
+             auto e = parse_int(v, s, "--seed");
+             o.settings.seed = std::uint32_t(s);
+             return e;
+         }},
+        {"--env", "FILE", "", "lat-long environment map (EXR, HDR, PNG, ...) for SSDO_direct",
+         [](Options& o, const std::string& v) { o.env_file = v; return std::string(); }},
+        {"--env-color", "R,G,B", "1,1,1", "constant environment radiance (when no --env)",
+         [](Options& o, const std::string& v) { return parse_rgb(v, o.env_color); }},
+        {"--env-up", "y|z", "y", "the environment map's up axis (z for Blender scenes)",
+         [](Options& o, const std::string& v) {
+             if (v != "y" && v != "z")
+                 return std::string("--env-up takes y or z, got '") + v + "'";
+             o.env_up = v;
+             return std::string();
+         }},
+        {"--env-rotate", "DEG", "0", "rotate the environment about its up axis, degrees",
+         [](Options& o, const std::string& v) { return parse_float(v, o.env_rotate, "--env-rotate"); }},
+        {"--threads", "N", "0", "worker threads (0 = all cores)",
+         [](Options& o, const std::string& v) {
+             auto e = parse_int(v, o.threads, "--threads");
+             if (e.empty() && o.threads < 0)
+                 e = "--threads must be ≥ 0";
+             return e;
+         }},
+        {"-d", "half|float", "float", "pixel type of the new layers",
+         [](Options& o, const std::string& v) {
+             if (v != "half" && v != "float")
+                 return std::string("-d takes half or float, got '") + v + "'";
+             o.write.half = v == "half";
+             return std::string();
+         }},
+        {"--compression", "NAME", "zip", "EXR compression (none, zip, zips, piz, dwaa, ...)",
+         [](Options& o, const std::string& v) { o.write.compression = v; return std::string(); }},
+        {"--no-clobber", "", "off", "do not overwrite an existing output",
+         [](Options& o, const std::string&) { o.no_clobber = true; return std::string(); }},
+        {"--preview", "PNG", "", "also write an 8-bit sRGB preview picture",
+         [](Options& o, const std::string& v) { o.preview = v; return std::string(); }},
+        {"--preview-layer", "NAME", "auto", "layer of the preview: SSAO, SSDO_direct, SSDO_indirect, SSDO_beauty",
+         [](Options& o, const std::string& v) { o.preview_layer = v; return std::string(); }},
+        {"--preview-exposure", "STOPS", "0", "exposure of colour previews",
+         [](Options& o, const std::string& v) { return parse_float(v, o.preview_exposure, "--preview-exposure"); }},
+        {"--preset", "NAME", "auto", "renderer preset of the input AOVs (auto = detect)",
+         [](Options& o, const std::string& v) { o.read.preset = v; return std::string(); }},
+        {"--size", "WxH", "640x480", "image size (scene)",
+         [](Options& o, const std::string& v) {
+             auto x = v.find('x');
+             if (x == std::string::npos)
+                 return std::string("--size needs WxH, got '") + v + "'";
+             auto e = parse_int(v.substr(0, x), o.width, "--size");
+             if (e.empty())
+                 e = parse_int(v.substr(x + 1), o.height, "--size");
+             if (e.empty() && (o.width <= 0 || o.height <= 0 || o.width > 16384 || o.height > 16384))
+                 e = "--size must be between 1x1 and 16384x16384";
+             return e;
+         }},
+        {"--mesh", "OBJ", "", "also write the scene's geometry as OBJ (scene)",
+         [](Options& o, const std::string& v) { o.mesh_out = v; return std::string(); }},
+        {"-v", "", "", "verbose: print the AOV mapping, settings and counters",
+         [](Options& o, const std::string&) { o.verbosity = 2; return std::string(); }},
+        {"-q", "", "", "quiet: errors only",
+         [](Options& o, const std::string&) { o.verbosity = 0; return std::string(); }},
+        {"--version", "", "", "print the version",
+         [](Options& o, const std::string&) { o.version = true; return std::string(); }},
+        {"-h|--help", "", "", "this help",
+         [](Options& o, const std::string&) { o.help = true; return std::string(); }},
+    };
+    return t;
+}
+
+bool matches(const char* names, const std::string& a)
+{
+    std::stringstream ss(names);
+    std::string n;
+    while (std::getline(ss, n, '|'))
+        if (n == a)
+            return true;
+    return false;
+}
+
+}  // namespace
+
+bool parse_options(int argc, char** argv, Options& opt, std::string& error)
+{
+    std::vector<std::string> positional;
+    for (int i = 1; i < argc; ++i) {
+        std::string a = argv[i];
+        if (a.size() > 1 && a[0] == '-' && !(a.size() > 1 && (std::isdigit((unsigned char)a[1]) || a[1] == '.'))) {
+            std::string value;
+            auto eq = a.find('=');
+            bool has_eq = a.rfind("--", 0) == 0 && eq != std::string::npos;
+            std::string name = has_eq ? a.substr(0, eq) : a;
+            const OptionDef* def = nullptr;
+            for (const auto& d : table())
+                if (matches(d.names, name))
+                    def = &d;
+            if (!def) {
+                error = "unknown option '" + name + "' (see --help)";
+                return false;
+            }
+            if (*def->arg) {
+                if (has_eq)
+                    value = a.substr(eq + 1);
+                else if (i + 1 < argc)
+                    value = argv[++i];
+                else {
+                    error = name + " needs an argument " + def->arg;
+                    return false;
+                }
+            } else if (has_eq) {
+                error = name + " takes no argument";
+                return false;
+            }
+            std::string e = def->apply(opt, value);
+            if (!e.empty()) {
+                error = e;
+                return false;
+            }
+        } else {
+            positional.push_back(a);
+        }
+    }
+    if (opt.help || opt.version)
+        return true;
+    if (!positional.empty() && (positional[0] == "scene" || positional[0] == "inspect")) {
+        opt.command = positional[0];
+        positional.erase(positional.begin());
+    }
+    opt.inputs = positional;
+    if (opt.command == "scene") {
+        if (opt.inputs.size() != 1) {
+            error = "scene needs one scene name (cornell, spheres, pillars)";
+            return false;
+        }
+        if (opt.output.empty()) {
+            error = "scene needs -o OUT.exr";
+            return false;
+        }
+    } else if (opt.command == "inspect") {
+        if (opt.inputs.empty()) {
+            error = "inspect needs a file";
+            return false;
+        }
+    } else {
+        if (opt.inputs.size() != 1) {
+            error = opt.inputs.empty() ? "no input file (usage: ssdo [options] IN.exr -o OUT.exr)"
+                                       : "one input file expected, got " + std::to_string(opt.inputs.size());
+            return false;
+        }
+        if (opt.output.empty()) {
+            error = "no output file: give -o OUT.exr";
+            return false;
+        }
+    }
+    if (auto st = opt.settings.validate(); !st) {
+        error = st.message();
+        return false;
+    }
+    return true;
+}
+
+std::string help_text()
+{
+    std::ostringstream os;
+    os << "ssdo — Screen-Space Directional Occlusion for renderer AOVs\n\n"
+          "usage:\n"
+          "  ssdo [options] IN.exr -o OUT.exr      estimate SSAO, SSDO_direct, SSDO_indirect, SSDO_beauty\n"
+          "  ssdo scene NAME -o AOVS.exr [--size WxH] [--mesh OUT.obj]\n"
+          "                                        render a built-in scene (cornell, spheres, pillars)\n"
+          "  ssdo inspect FILE                     show how the AOVs of FILE are mapped\n\n"
+          "options (default in brackets):\n";
+    for (const auto& d : table()) {
+        std::string left = std::string("  ") + d.names;
+        for (char& c : left)
+            if (c == '|')
+                c = ' ';
+        if (*d.arg)
+            left += std::string(" ") + d.arg;
+        if (left.size() < 30)
+            left.resize(30, ' ');
+        else
+            left += "  ";
+        os << left << d.help;
+        if (!d.def.empty())
+            os << " [" << d.def << "]";
+        os << "\n";
+    }
+    os << "\nexit codes: 0 done, 1 failed, 2 usage error\n";
+    return os.str();
+}
+
+}  // namespace ssdo_cli

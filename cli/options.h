@@ -1,0 +1,45 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// The command line: one table of options (name, argument, default, help) that both
+// the parser and --help read, so the help can never disagree with the parser.
+
+#include <ssdo/io.h>
+#include <ssdo/settings.h>
+
+#include <string>
+#include <vector>
+
+namespace ssdo_cli {
+
+/// Everything the command line says.
+struct Options {
+    std::string command = "run";  // run | scene | inspect
+    std::vector<std::string> inputs;
+    std::string output;
+    ssdo::Settings settings;
+    ssdo::ReadOptions read;
+    ssdo::WriteOptions write;
+    int threads = 0;
+    int verbosity = 1;  // 0 quiet, 1 normal, 2 verbose
+    bool no_clobber = false;
+    // environment
+    std::string env_file;
+    float env_color[3] = {1, 1, 1};
+    std::string env_up = "y";
+    float env_rotate = 0;
+    // previews
+    std::string preview;
+    std::string preview_layer = "auto";
+    float preview_exposure = 0;
+    // scene command
+    int width = 640, height = 480;
+    std::string mesh_out;
+    bool help = false, version = false;
+};
+
+/// Parses argv. On a usage error returns false with `error` set (exit code 2).
+bool parse_options(int argc, char** argv, Options& opt, std::string& error);
+/// The --help text: every option with its default.
+std::string help_text();
+
+}  // namespace ssdo_cli

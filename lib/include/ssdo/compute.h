@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+/// @file compute.h
+/// The estimators.
+///
+/// Calling convention (as OpenImageIO's ImageBufAlgo, stated once here for every
+/// operation of libssdo): the destination comes first, then the sources, then the
+/// settings, then `nthreads` (0 = all cores, 1 = the calling thread only). Every call
+/// returns a Status; on failure `dst` is left in a valid but unspecified state. Results
+/// are bit-identical for any `nthreads`: work is split into fixed tiles whose results
+/// do not depend on the order they run in.
+
+#include <ssdo/env.h>
+#include <ssdo/frame.h>
+#include <ssdo/settings.h>
+#include <ssdo/status.h>
+
+#include <cstdint>
+
+namespace ssdo {
+
+/// Work done by one compute() call (for the plan report and tests).
+struct Counters {
+    std::uint64_t pixels_total = 0;      ///< pixels in the data window
+    std::uint64_t pixels_estimated = 0;  ///< foreground pixels that were estimated
+    std::uint64_t samples = 0;           ///< hemisphere samples taken
+    std::uint64_t depth_tests = 0;       ///< depth-buffer look-ups (samples × line steps)
+    std::uint64_t env_lookups = 0;       ///< environment look-ups
+};
+
+/// Estimates SSAO / SSDO_direct / SSDO_indirect (as enabled in `settings.effects`)
+/// for every pixel of `frame` into `dst`. Effects whose inputs are missing are
+/// skipped (SSDO_indirect needs `direct`; SSDO_beauty needs `albedo`).
+Status compute(Result& dst, const Frame& frame, const Environment& env, const Settings& settings,
+               int nthreads = 0, Counters* counters = nullptr);
+
+/// The multibounce AO fit of Jimenez et al. 2016, eq. 10:
+/// f(x) = max(x, ((x·a + b)·x + c)·x), a = 2.0404ρ − 0.3324, b = −4.7951ρ + 0.6417,
+/// c = 2.7552ρ + 0.6903, for visibility x and albedo ρ.
+float multibounce_ao(float visibility, float albedo);
+
+}  // namespace ssdo

@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+/// @file env.h
+/// The environment light for SSDO_direct: a constant colour or a lat-long map.
+///
+/// Lat-long orientation (see docs/environment.md): the top row is the up pole, the
+/// bottom row the down pole. With `up = y` the centre column looks down −z and u grows
+/// towards +x. With `up = z` (Blender's world) the centre column looks down +x and u
+/// grows towards −y, as Cycles' equirectangular environment texture does.
+/// `rotate_degrees` spins the map about the up axis (positive = counter-clockwise seen
+/// from above).
+/// An Environment is immutable after construction and safe to share across threads.
+
+#include <ssdo/status.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ssdo {
+
+/// Immutable, thread-safe environment light (scene-linear RGB radiance).
+class Environment {
+public:
+    enum class Up { Y, Z };
+
+    /// Uniform radiance from every direction (default: white, 1).
+    static Environment constant(float r, float g, float b);
+    /// Loads a lat-long map with OpenImageIO (EXR, HDR, PNG, …). 8-bit files are
+    /// treated as sRGB-encoded and linearised unless a colour pipeline says otherwise.
+    static Status load(const std::string& path, Up up, float rotate_degrees, Environment& out);
+    /// Builds from an in-memory lat-long RGB image (width × height × 3 floats).
+    static Status from_pixels(int width, int height, std::vector<float> rgb, Up up, float rotate_degrees,
+                              Environment& out);
+
+    Environment();
+    /// True when the light is the same from every direction.
+    bool is_constant() const;
+    /// The constant colour (or the map's mean radiance).
+    void mean(float rgb[3]) const;
+    /// Radiance arriving from world direction `dir` (unit), pre-filtered over a cone of
+    /// solid angle `solid_angle` steradians (≈ 2π/N for N samples), so a handful of
+    /// samples give smooth light. Computed from a precomputed mip chain.
+    void lookup(const double dir[3], float solid_angle, float rgb[3]) const;
+
+    struct Impl;
+
+private:
+    std::shared_ptr<const Impl> impl_;
+};
+
+}  // namespace ssdo

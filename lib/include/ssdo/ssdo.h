@@ -1,0 +1,20 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+/// @file ssdo.h
+/// Umbrella header of libssdo: Screen-Space Directional Occlusion (Ritschel, Grosch,
+/// Seidel, I3D 2009) for renderer AOVs. See compute.h for the calling convention.
+
+#include <ssdo/camera.h>
+#include <ssdo/compute.h>
+#include <ssdo/env.h>
+#include <ssdo/frame.h>
+#include <ssdo/io.h>
+#include <ssdo/scene.h>
+#include <ssdo/settings.h>
+#include <ssdo/status.h>
+#include <ssdo/version.h>
+
+namespace ssdo {
+/// The library's version string ("0.1.0").
+const char* version();
+}  // namespace ssdo

@@ -1,0 +1,93 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <ssdo/frame.h>
+
+#include <cmath>
+
+namespace ssdo {
+
+Status Frame::validate() const
+{
+    if (width <= 0 || height <= 0)
+        return Status::Error("frame has an empty data window");
+    const size_t n = pixels();
+    if (position.size() != 3 * n)
+        return Status::Error("position buffer has the wrong size");
+    if (normal.size() != 3 * n)
+        return Status::Error("normal buffer has the wrong size");
+    if (!albedo.empty() && albedo.size() != 3 * n)
+        return Status::Error("albedo buffer has the wrong size");
+    if (!direct.empty() && direct.size() != 3 * n)
+        return Status::Error("direct buffer has the wrong size");
+    if (valid.size() != n)
+        return Status::Error("valid mask has the wrong size");
+    return camera.validate().with_context("camera");
+}
+
+namespace {
+inline bool finite3(const float* v)
+{
+    return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+// Colour AOVs: NaN/Inf and negative values become 0, denormals flush to 0, and values
+// are clamped to a large finite bound so that sums over many senders stay finite.
+inline void sanitise_colour(float* c)
+{
+    for (int k = 0; k < 3; ++k) {
+        float v = c[k];
+        if (!(v > 1e-30f))  // NaN, ≤ 0 and denormals
+            v = 0;
+        c[k] = v > 1e20f ? 1e20f : v;
+    }
+}
+}  // namespace
+
+void Frame::classify_background()
+{
+    const size_t n = pixels();
+    if (valid.size() != n)
+        valid.assign(n, 1);
+    const bool ortho = camera.projection == Camera::Projection::Orthographic;
+    for (size_t i = 0; i < n; ++i) {
+        float* p = &position[3 * i];
+        float* nn = &normal[3 * i];
+        bool ok = valid[i] != 0 && finite3(p) && finite3(nn);
+        double len = ok ? std::sqrt(double(nn[0]) * nn[0] + double(nn[1]) * nn[1] + double(nn[2]) * nn[2]) : 0;
+        // Zero (or denormal-length) normals mark background in every renderer we read.
+        ok = ok && len > 1e-6;
+        // Sky: depth 0, ≥ 1e10, inf or NaN (design.md). Orthographic cameras may see
+        // points at z > 0 relative to the camera plane only if the plane is inside the set;
+        // they still need finite depth.
+        double depth = -double(p[2]);
+        ok = ok && std::fabs(p[0]) < 1e10f && std::fabs(p[1]) < 1e10f && depth < 1e10 && (ortho || depth > 0);
+        if (ok) {
+            float inv = float(1.0 / len);
+            nn[0] *= inv, nn[1] *= inv, nn[2] *= inv;
+            // Back-facing normals (two-sided geometry seen from behind) are flipped to face
+            // the camera: the visible side is the one that receives light here.
+            float view[3];
+            if (ortho) {
+                view[0] = 0, view[1] = 0, view[2] = 1;
+            } else {
+                float l = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+                view[0] = -p[0] / l, view[1] = -p[1] / l, view[2] = -p[2] / l;
+            }
+            if (nn[0] * view[0] + nn[1] * view[1] + nn[2] * view[2] < 0)
+                nn[0] = -nn[0], nn[1] = -nn[1], nn[2] = -nn[2];
+        } else {
+            p[0] = p[1] = 0;
+            p[2] = -1e30f;  // never occludes: infinitely far behind everything
+            nn[0] = nn[1] = 0;
+            nn[2] = 1;
+        }
+        valid[i] = ok ? 1 : 0;
+        if (!albedo.empty()) {
+            sanitise_colour(&albedo[3 * i]);
+            for (int k = 0; k < 3; ++k)
+                albedo[3 * i + size_t(k)] = std::fmin(albedo[3 * i + size_t(k)], 1.0f);
+        }
+        if (!direct.empty())
+            sanitise_colour(&direct[3 * i]);
+    }
+}
+
+}  // namespace ssdo

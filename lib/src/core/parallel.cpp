@@ -1,0 +1,85 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "core/parallel.h"
+
+#include <algorithm>
+#include <atomic>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace ssdo {
+
+int resolve_threads(int nthreads)
+{
+    if (nthreads > 0)
+        return nthreads;
+    unsigned hw = std::thread::hardware_concurrency();
+    return hw ? int(hw) : 1;
+}
+
+namespace {
+
+// Runs job(k) for k in [0, count) on up to nthreads threads (the caller is one of them).
+void run_jobs(int count, int nthreads, const std::function<void(int)>& job)
+{
+    if (count <= 0)
+        return;
+    int threads = std::min(resolve_threads(nthreads), count);
+    std::atomic<int> next{0};
+    std::exception_ptr error;
+    std::mutex error_mutex;
+    auto worker = [&]() {
+        for (;;) {
+            int k = next.fetch_add(1);
+            if (k >= count)
+                return;
+            try {
+                job(k);
+            } catch (...) {
+                std::lock_guard<std::mutex> lock(error_mutex);
+                if (!error)
+                    error = std::current_exception();
+                next.store(count);  // stop handing out work
+            }
+        }
+    };
+    std::vector<std::thread> pool;
+    pool.reserve(size_t(threads - 1));
+    for (int t = 1; t < threads; ++t)
+        pool.emplace_back(worker);
+    worker();
+    for (auto& th : pool)
+        th.join();
+    if (error)
+        std::rethrow_exception(error);
+}
+
+}  // namespace
+
+void parallel_for_tiles(int width, int height, int tile_size, int nthreads,
+                        const std::function<void(const Tile&)>& fn)
+{
+    if (width <= 0 || height <= 0)
+        return;
+    tile_size = std::max(1, tile_size);
+    int tx = (width + tile_size - 1) / tile_size;
+    int ty = (height + tile_size - 1) / tile_size;
+    run_jobs(tx * ty, nthreads, [&](int k) {
+        int i = k % tx, j = k / tx;
+        Tile t{i * tile_size, j * tile_size, std::min(width, (i + 1) * tile_size),
+               std::min(height, (j + 1) * tile_size)};
+        fn(t);
+    });
+}
+
+void parallel_for(int n, int nthreads, const std::function<void(int, int)>& fn)
+{
+    if (n <= 0)
+        return;
+    const int chunk = 256;
+    int chunks = (n + chunk - 1) / chunk;
+    run_jobs(chunks, nthreads, [&](int k) { fn(k * chunk, std::min(n, (k + 1) * chunk)); });
+}
+
+}  // namespace ssdo

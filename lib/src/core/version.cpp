@@ -1,0 +1,6 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <ssdo/ssdo.h>
+
+namespace ssdo {
+const char* version() { return SSDO_VERSION_STRING; }
+}  // namespace ssdo

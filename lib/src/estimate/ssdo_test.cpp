@@ -1,0 +1,284 @@
+// SPDX-License-Identifier: Apache-2.0
+// Estimator tests against closed forms on analytic scenes (tests/analytic_scene.h).
+#include <ssdo/compute.h>
+
+#include "analytic_scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace ssdo;
+using ssdo_test::analytic_frame;
+using ssdo_test::Plane;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A floor y = -2 seen by a camera at the origin (nothing else in the scene).
+Frame open_floor(int W = 96, int H = 72)
+{
+    Plane floor{{0, 1, 0}, -2.0};
+    return analytic_frame(W, H, 60, {floor});
+}
+
+// Floor y = -2 meeting a wall z = -6 that faces the camera: a 90° corner along the line
+// y = -2, z = -6. The wall's pixels carry direct radiance `wall_radiance`.
+Frame corner(float wall_radiance, int W = 160, int H = 120)
+{
+    Plane floor{{0, 1, 0}, -2.0};
+    Plane wall{{0, 0, 1}, -6.0};
+    wall.radiance[0] = wall.radiance[1] = wall.radiance[2] = wall_radiance;
+    return analytic_frame(W, H, 60, {floor, wall});
+}
+
+// Cosine-weighted visibility of a point on a floor at distance h from a perpendicular
+// infinite wall, rays of length r. Under cosine weighting the projection of ω onto the
+// floor is uniform on the unit disk (Malley), and the ray reaches the wall within r iff
+// that projection's component towards the wall exceeds a = h/r: AO = 1 − (disk segment
+// beyond a)/π = 1 − (acos a − a·sqrt(1 − a²))/π.
+double corner_ao(double h, double r)
+{
+    double a = std::min(1.0, h / r);
+    return 1.0 - (std::acos(a) - a * std::sqrt(1 - a * a)) / kPi;
+}
+
+// Mean of a layer, and of the closed form `expected(h)` at each pixel's own distance h
+// from the wall, over a row of floor pixels around the point at distance h. (A pixel
+// spans ~0.14 units of h here — the floor is seen at a grazing angle — so each pixel is
+// compared with the value at its own centre, not at the nominal h.)
+template <class F>
+std::pair<double, double> mean_near(const Frame& f, const std::vector<float>& layer, int channels, double h, F expected)
+{
+    float p[3] = {0.0f, -2.0f, float(-6.0 + h)};
+    size_t c = ssdo_test::pixel_of(f, p);
+    int cx = int(c % size_t(f.width)), cy = int(c / size_t(f.width));
+    double got = 0, want = 0;
+    int n = 0;
+    for (int x = cx - 4; x <= cx + 4; ++x) {
+        size_t i = size_t(cy) * size_t(f.width) + size_t(x);
+        got += layer[i * size_t(channels)];
+        want += expected(double(f.position[3 * i + 2]) + 6.0);
+        ++n;
+    }
+    return {got / n, want / n};
+}
+
+Settings precise()
+{
+    Settings s;
+    s.samples = 256;
+    s.interleave = 1;
+    s.line_steps = 16;
+    s.blur = false;
+    return s;
+}
+
+}  // namespace
+
+TEST(Estimate, OpenPlaneGivesAOOneAndFullEnvironment)
+{
+    Frame f = open_floor();
+    Result r;
+    Counters cnt;
+    ASSERT_TRUE(compute(r, f, Environment::constant(0.5f, 1.0f, 2.0f), Settings{}, 0, &cnt));
+    ASSERT_EQ(r.ao.size(), f.pixels());
+    // Exact: every sample point lies above the plane, on the camera's side of it, so no
+    // depth test can call it occluded (the tangent-plane reconstruction is exact on a
+    // plane). 1e-6 allows for float rounding in the blur's weighted mean only.
+    for (size_t i = 0; i < f.pixels(); ++i) {
+        if (!f.valid[i])
+            continue;
+        EXPECT_NEAR(r.ao[i], 1.0f, 1e-6f) << "pixel " << i;
+        EXPECT_NEAR(r.direct[3 * i + 0], 0.5f, 1e-6f);
+        EXPECT_NEAR(r.direct[3 * i + 2], 2.0f, 1e-6f);
+        EXPECT_EQ(r.indirect[3 * i], 0.0f);
+    }
+    EXPECT_GT(cnt.pixels_estimated, 0u);
+    EXPECT_EQ(cnt.env_lookups, 0u) << "a constant environment needs no look-ups";
+}
+
+TEST(Estimate, OpenPlaneUnderUniformMapEqualsTheMapValue)
+{
+    Frame f = open_floor(48, 36);
+    Environment env;
+    ASSERT_TRUE(Environment::from_pixels(16, 8, std::vector<float>(16 * 8 * 3, 0.25f), Environment::Up::Y, 30, env));
+    Result r;
+    Counters cnt;
+    ASSERT_TRUE(compute(r, f, env, Settings{}, 0, &cnt));
+    EXPECT_GT(cnt.env_lookups, 0u);
+    // A uniform map filtered at any level is the same value: exact up to float rounding.
+    for (size_t i = 0; i < f.pixels(); ++i)
+        if (f.valid[i])
+            ASSERT_NEAR(r.direct[3 * i + 1], 0.25f, 1e-5f);
+}
+
+TEST(Estimate, CornerMatchesClosedFormWithManySamples)
+{
+    Frame f = corner(0.0f);
+    Result r;
+    Settings s = precise();
+    ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
+    // Tolerance 0.03: 256 stratified cosine-weighted directions averaged over 5×5 pixels
+    // leave a Monte-Carlo error well under 0.01; the rest is the K = 16 line discretisation
+    // (an occluder beyond the last jittered step is missed: ≤ 1/16 of the radius) and the
+    // pixel footprint of h.
+    for (double h : {0.02, 0.25, 0.5, 0.8}) {
+        auto [got, expected] = mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
+        EXPECT_NEAR(got, expected, 0.03) << "h = " << h;
+    }
+}
+
+TEST(Estimate, CornerAtDefaultsIsClose)
+{
+    Frame f = corner(0.0f);
+    Result r;
+    Settings s;
+    ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
+    // Defaults trade accuracy for speed: 16 directions per pixel, 64 per 2×2 block, only 2
+    // steps per line (occluders beyond the second jittered step are missed). 0.08 is the
+    // error budget the defaults are chosen for.
+    for (double h : {0.02, 0.25, 0.5, 0.8}) {
+        auto [got, expected] = mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
+        EXPECT_NEAR(got, expected, 0.08) << "h = " << h;
+    }
+}
+
+TEST(Estimate, ConstantEnvironmentDirectIsAOTimesL)
+{
+    Frame f = corner(0.0f, 64, 48);
+    Result r;
+    Settings s;
+    s.blur = false;
+    ASSERT_TRUE(compute(r, f, Environment::constant(0.3f, 0.6f, 0.9f), s));
+    for (size_t i = 0; i < f.pixels(); ++i) {
+        ASSERT_FLOAT_EQ(r.direct[3 * i + 0], r.ao[i] * 0.3f);
+        ASSERT_FLOAT_EQ(r.direct[3 * i + 2], r.ao[i] * 0.9f);
+    }
+}
+
+TEST(Estimate, LitWallBounceMatchesFormFactor)
+{
+    // A wall of uniform radiance L seen from the floor: the irradiance from the part of
+    // the wall within r is L·π·(1 − AO), so the albedo-free bounce is L·(1 − AO).
+    const float L = 1.0f;
+    Frame f = corner(L);
+    Result r;
+    Settings s = precise();
+    ASSERT_TRUE(compute(r, f, Environment::constant(0, 0, 0), s));
+    // Tolerance 0.03 (L = 1): the AO test's line discretisation, plus the sender being
+    // the surface on the view ray through the first occluded step rather than the exact
+    // hit of ω (measured errors 0.01–0.015).
+    for (double h : {0.05, 0.25, 0.5}) {
+        auto [got, expected] =
+            mean_near(f, r.indirect, 3, h, [&](double hh) { return L * (1.0 - corner_ao(hh, s.radius)); });
+        EXPECT_NEAR(got, expected, 0.03) << "h = " << h;
+    }
+}
+
+TEST(Estimate, BounceStaysBoundedAsSendersTouch)
+{
+    // d → 0: receivers right at the foot of a bright wall (L = 1e6). Auto mode's term is
+    // π/N per sample; the constant-area modes use the disk form-factor rule, whose term
+    // is ≤ π. Either way each sample adds at most L/N... and the paper's mode at most
+    // N·L/N: the layer is bounded by L (auto) and N·L (paper) and stays finite.
+    const float L = 1e6f;
+    Frame f = corner(L);
+    for (auto mode : {Settings::SenderArea::Auto, Settings::SenderArea::Paper}) {
+        Settings s;
+        s.sender_mode = mode;
+        Result r;
+        ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
+        const float bound = mode == Settings::SenderArea::Auto ? L * 1.0001f : L * float(s.samples_per_pixel());
+        for (float v : r.indirect)
+            ASSERT_TRUE(std::isfinite(v) && v >= 0 && v <= bound) << v;
+    }
+    // Continuity in d: a receiver moved towards the wall changes its bounce smoothly.
+    Settings s = precise();
+    Frame g = corner(1.0f);
+    Result r;
+    ASSERT_TRUE(compute(r, g, Environment::constant(0, 0, 0), s));
+    double prev = -1;
+    for (double h = 0.6; h >= 0.05; h -= 0.05) {
+        auto [got, expected] = mean_near(g, r.indirect, 3, h, [](double) { return 0.0; });
+        if (prev >= 0)
+            EXPECT_LT(std::fabs(got - prev), 0.08) << "jump at h = " << h;
+        prev = got;
+    }
+}
+
+TEST(Estimate, SphereOnPlaneMatchesClosedForm)
+{
+    // A unit sphere resting on the floor y = -2 at z = -6; receivers on the floor between
+    // the camera and the contact point, at horizontal distance x from it. The sphere is
+    // tangent to the receiver's horizon, so its projected solid angle is
+    // π sin²α cos θ_c with sin α = cos θ_c = R/D, D = sqrt(x² + R²): AO = 1 − (R/D)³
+    // whenever r_max reaches past the tangent length (= x).
+    Plane floor{{0, 1, 0}, -2.0};
+    ssdo_test::Sphere ball{{0, -1, -6}, 1.0};
+    Frame f = analytic_frame(160, 120, 60, {floor}, {ball});
+    Settings s = precise();
+    s.radius = 1.5f;
+    Result r;
+    ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
+    auto ao = [](double x) { return 1.0 - std::pow(1.0 / std::sqrt(x * x + 1.0), 3.0); };
+    for (double x : {0.3, 0.6, 1.0}) {
+        float p[3] = {0.0f, -2.0f, float(-6.0 + x)};
+        size_t c = ssdo_test::pixel_of(f, p);
+        double got = 0, want = 0;
+        for (int dx = -2; dx <= 2; ++dx) {
+            size_t i = c + size_t(dx);
+            got += r.ao[i];
+            double px = f.position[3 * i], pz = f.position[3 * i + 2] + 6.0;
+            want += ao(std::sqrt(px * px + pz * pz));
+        }
+        got /= 5, want /= 5;
+        // Tolerance 0.03 (measured errors 0.004–0.017): besides the sampling error of the
+        // corner test, rays that pass beside the ball but end behind it in screen space are
+        // called occluded (the depth buffer's thickness model): the known halo, which
+        // only ever darkens.
+        EXPECT_NEAR(got, want, 0.03) << "x = " << x;
+    }
+}
+
+TEST(Estimate, BitIdenticalOnAnyThreadCount)
+{
+    Frame f = corner(1.0f, 100, 75);
+    Settings s;
+    Result a, b, c;
+    ASSERT_TRUE(compute(a, f, Environment::constant(1, 1, 1), s, 1));
+    ASSERT_TRUE(compute(b, f, Environment::constant(1, 1, 1), s, 2));
+    ASSERT_TRUE(compute(c, f, Environment::constant(1, 1, 1), s, 7));
+    EXPECT_EQ(a.ao, b.ao);
+    EXPECT_EQ(a.ao, c.ao);
+    EXPECT_EQ(a.indirect, b.indirect);
+    EXPECT_EQ(a.direct, c.direct);
+}
+
+TEST(Estimate, MultibounceFitMatchesPaper)
+{
+    // Jimenez et al. 2016 eq. 10 at ρ = 0 reduces to the ρ-free cubic; f(1) = 1 for any ρ
+    // up to the fit's rounding, and f(x) ≥ x.
+    EXPECT_NEAR(multibounce_ao(1.0f, 0.0f), 1.0f, 1e-3f);
+    EXPECT_NEAR(multibounce_ao(1.0f, 1.0f), 1.0f, 2e-3f);
+    for (float x = 0; x <= 1.0f; x += 0.125f)
+        for (float rho : {0.0f, 0.5f, 0.9f})
+            EXPECT_GE(multibounce_ao(x, rho), x);
+    float x = 0.5f, rho = 0.8f;
+    float a = 2.0404f * rho - 0.3324f, b = -4.7951f * rho + 0.6417f, c = 2.7552f * rho + 0.6903f;
+    EXPECT_FLOAT_EQ(multibounce_ao(x, rho), std::max(x, ((x * a + b) * x + c) * x));
+}
+
+TEST(Estimate, RejectsBadSettingsAndFrames)
+{
+    Frame f = open_floor(8, 8);
+    Result r;
+    Settings s;
+    s.radius = std::nanf("");
+    Status st = compute(r, f, Environment::constant(1, 1, 1), s);
+    EXPECT_FALSE(st);
+    EXPECT_NE(st.message().find("radius"), std::string::npos);
+    Frame empty;
+    EXPECT_FALSE(compute(r, empty, Environment::constant(1, 1, 1), Settings{}));
+}

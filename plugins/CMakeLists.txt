@@ -1,0 +1,1 @@
+# Host plugins (issue 7) are added here as they land.

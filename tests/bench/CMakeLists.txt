@@ -1,0 +1,7 @@
+# Benchmarks: built by default, never run by ctest (tests never assert on time).
+# Run: build/tests/bench/ssdo_bench  (see tests/bench/README.md)
+find_package(benchmark CONFIG)
+if(benchmark_FOUND AND SSDO_WITH_EMBREE)
+  add_executable(ssdo_bench bench_estimators.cpp)
+  target_link_libraries(ssdo_bench PRIVATE ssdo ssdo_flags benchmark::benchmark)
+endif()

@@ -1,0 +1,11 @@
+# CLI tests: the real `ssdo` binary on files each test writes into its own temp dir.
+# Each case is a function in cli_tests.sh, run as its own ctest test.
+set(SSDO_CLI_CASES
+  help_lists_every_option usage_errors_exit_2 scene_writes_aovs run_writes_layers
+  missing_channel_names_it unreadable_file_says_why open_plane_ao_is_one deterministic_across_threads
+  refuses_overwriting_input no_clobber)
+foreach(case ${SSDO_CLI_CASES})
+  add_test(NAME cli.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.sh ${case} $<TARGET_FILE:ssdo_cli>)
+  set_tests_properties(cli.${case} PROPERTIES TIMEOUT 300)
+endforeach()
