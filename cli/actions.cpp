@@ -1,11 +1,19 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "actions.h"
+#include "sequence.h"
 
 #include <ssdo/ssdo.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
 
 namespace ssdo_cli {
 
@@ -50,55 +58,203 @@ std::string preview_layer(const Options& opt, const ssdo::Result& r)
 
 }  // namespace
 
-int run_estimate(const Options& opt)
-{
-    const std::string& in = opt.inputs[0];
-    if (opt.no_clobber && std::filesystem::exists(opt.output)) {
-        std::fprintf(stderr, "ssdo: error: %s: exists and --no-clobber was given\n", opt.output.c_str());
-        return 1;
+namespace {
+
+// One frame of a job: where it reads and writes.
+struct FrameJob {
+    int frame = 0;
+    bool sequence = false;
+    std::string in, out, preview;
+};
+
+struct FrameOutcome {
+    enum Kind { Done, Failed, Skipped } kind = Done;
+    std::string message;
+    double seconds = 0;
+    long long pixels = 0;
+};
+
+// Progress for -v: a bar redrawn in place on a terminal, plain lines elsewhere
+// (farm logs). Always on stderr so stdout stays clean for scripts.
+class Progress {
+public:
+    Progress(int total, bool enabled) : total_(total), enabled_(enabled), tty_(isatty(2) != 0) {}
+    void frame_done(const FrameJob& job, const FrameOutcome& o, double elapsed)
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++done_;
+        pixels_ += o.pixels;
+        if (!enabled_)
+            return;
+        double eta = done_ > 0 ? elapsed / done_ * (total_ - done_) : 0;
+        const char* what = o.kind == FrameOutcome::Done ? "done" : o.kind == FrameOutcome::Failed ? "FAILED" : "skipped";
+        if (tty_) {
+            int width = 30, filled = total_ > 0 ? width * done_ / total_ : width;
+            std::fprintf(stderr, "\r[%s%s] frame %d/%d  %.1f Mpix  ETA %.0fs ", std::string(size_t(filled), '#').c_str(),
+                         std::string(size_t(width - filled), '.').c_str(), done_, total_, double(pixels_) * 1e-6, eta);
+            if (done_ == total_)
+                std::fputc('\n', stderr);
+        } else {
+            std::fprintf(stderr, "ssdo: frame %d/%d (%s) %s %.2fs, ETA %.0fs\n", done_, total_, job.in.c_str(), what,
+                         o.seconds, eta);
+        }
+        std::fflush(stderr);
     }
+
+private:
+    int total_, done_ = 0;
+    long long pixels_ = 0;
+    bool enabled_, tty_;
+    std::mutex mutex_;
+};
+
+FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, const FrameJob& job, int nthreads)
+{
+    namespace fs = std::filesystem;
+    FrameOutcome o;
     auto t0 = std::chrono::steady_clock::now();
-    ssdo::Environment env;
-    if (auto st = make_environment(opt, env); !st)
-        return fail(opt.env_file, st);
+    std::error_code ec;
+    if (fs::exists(job.out, ec)) {
+        if (opt.skip_existing) {
+            o.kind = FrameOutcome::Skipped;
+            o.message = "output exists (--skip-existing)";
+            return o;
+        }
+        if (opt.no_clobber) {
+            o.kind = FrameOutcome::Failed;
+            o.message = job.out + ": exists and --no-clobber was given";
+            return o;
+        }
+    }
+    auto failed = [&](const std::string& file, const ssdo::Status& st) {
+        o.kind = FrameOutcome::Failed;
+        const std::string& m = st.message();
+        o.message = (m.rfind(file, 0) == 0) ? m : file + ": " + m;
+        return o;
+    };
     ssdo::Frame frame;
     ssdo::AovReport report;
-    if (auto st = ssdo::read_frame(frame, in, opt.read, &report); !st)
-        return fail(in, st);
+    if (auto st = ssdo::read_frame(frame, job.in, opt.read, &report); !st)
+        return failed(job.in, st);
     if (opt.verbosity >= 2)
         std::printf("%s", report.to_string().c_str());
-    double t_read = seconds_since(t0);
-
     ssdo::Result result;
     ssdo::Counters counters;
-    auto t1 = std::chrono::steady_clock::now();
-    if (auto st = ssdo::compute(result, frame, env, opt.settings, opt.threads, &counters); !st)
-        return fail(in, st);
-    double t_compute = seconds_since(t1);
-
+    if (auto st = ssdo::compute(result, frame, env, opt.settings, nthreads, &counters); !st)
+        return failed(job.in, st);
     ssdo::WriteOptions wo = opt.write;
     wo.metadata.push_back({"ssdo:settings", opt.settings.to_string()});
     wo.metadata.push_back({"ssdo:camera", frame.camera.source});
     wo.metadata.push_back({"ssdo:preset", report.preset});
     wo.metadata.push_back({"ssdo:environment", opt.env_file.empty() ? "constant" : opt.env_file});
-    auto t2 = std::chrono::steady_clock::now();
-    if (auto st = ssdo::write_result(opt.output, result, in, wo); !st)
-        return fail(opt.output, st);
-    if (!opt.preview.empty()) {
-        if (auto st = ssdo::write_preview(opt.preview, result, preview_layer(opt, result), opt.preview_exposure); !st)
-            return fail(opt.preview, st);
-    }
-    double t_write = seconds_since(t2);
+    if (auto st = ssdo::write_result(job.out, result, job.in, wo); !st)
+        return failed(job.out, st);
+    if (!job.preview.empty())
+        if (auto st = ssdo::write_preview(job.preview, result, preview_layer(opt, result), opt.preview_exposure); !st)
+            return failed(job.preview, st);
+    o.seconds = seconds_since(t0);
+    o.pixels = (long long)frame.pixels();
     if (opt.verbosity >= 2)
-        std::printf("settings: %s\ncounters: %llu of %llu pixels estimated, %llu samples, %llu depth tests, "
-                    "%llu env look-ups\n",
-                    opt.settings.to_string().c_str(), (unsigned long long)counters.pixels_estimated,
+        std::printf("%s: %llu of %llu pixels estimated, %llu samples, %llu depth tests, %llu env look-ups\n",
+                    job.in.c_str(), (unsigned long long)counters.pixels_estimated,
                     (unsigned long long)counters.pixels_total, (unsigned long long)counters.samples,
                     (unsigned long long)counters.depth_tests, (unsigned long long)counters.env_lookups);
-    if (opt.verbosity >= 1)
-        std::printf("ssdo: %s -> %s (%dx%d, read %.2fs, compute %.2fs, write %.2fs)\n", in.c_str(),
-                    opt.output.c_str(), frame.width, frame.height, t_read, t_compute, t_write);
-    return 0;
+    return o;
+}
+
+// Expands the input/output patterns into frame jobs (or one job without a pattern).
+bool make_jobs(const Options& opt, std::vector<FrameJob>& jobs, std::string& error)
+{
+    const std::string& in = opt.inputs[0];
+    const bool pattern = has_frame_pattern(in);
+    if (!pattern) {
+        if (!opt.frames.empty()) {
+            error = "--frames given but " + in + " has no frame pattern (#, @ or %04d)";
+            return false;
+        }
+        jobs.push_back({0, false, in, opt.output, opt.preview});
+        return true;
+    }
+    if (!has_frame_pattern(opt.output)) {
+        error = "the input is a sequence (" + in + ") but the output " + opt.output + " has no frame pattern";
+        return false;
+    }
+    std::vector<int> frames;
+    if (!opt.frames.empty()) {
+        if (!parse_frame_list(opt.frames, frames, error))
+            return false;
+    } else {
+        frames = scan_frames(in, opt.frame_padding);
+        if (frames.empty()) {
+            error = "no files match " + in + " (give --frames to name the frames)";
+            return false;
+        }
+    }
+    for (int f : frames)
+        jobs.push_back({f, true, expand_frame(in, f, opt.frame_padding), expand_frame(opt.output, f, opt.frame_padding),
+                        opt.preview.empty() ? "" : expand_frame(opt.preview, f, opt.frame_padding)});
+    return true;
+}
+
+}  // namespace
+
+int run_estimate(const Options& opt)
+{
+    auto t0 = std::chrono::steady_clock::now();
+    std::vector<FrameJob> jobs;
+    std::string error;
+    if (!make_jobs(opt, jobs, error)) {
+        std::fprintf(stderr, "ssdo: error: %s\n", error.c_str());
+        return 2;
+    }
+    // The environment is immutable and shared by every frame and thread.
+    ssdo::Environment env;
+    if (auto st = make_environment(opt, env); !st)
+        return fail(opt.env_file, st);
+
+    const int njobs = int(jobs.size());
+    const int lanes = std::max(1, std::min(opt.parallel_frames, njobs));
+    const int hw = std::max(1, int(std::thread::hardware_concurrency()));
+    const int threads_total = opt.threads > 0 ? opt.threads : hw;
+    const int per_frame = std::max(1, threads_total / lanes);
+    std::vector<FrameOutcome> outcomes(size_t(jobs.size()));
+    Progress progress(njobs, opt.verbosity >= 2 && njobs > 1);
+    std::atomic<int> next{0};
+    auto lane = [&]() {
+        for (int k; (k = next.fetch_add(1)) < njobs;) {
+            try {
+                outcomes[size_t(k)] = process_frame(opt, env, jobs[size_t(k)], per_frame);
+            } catch (const std::exception& e) {  // keep the other frames going whatever happens
+                outcomes[size_t(k)].kind = FrameOutcome::Failed;
+                outcomes[size_t(k)].message = jobs[size_t(k)].in + ": " + e.what();
+            }
+            if (outcomes[size_t(k)].kind == FrameOutcome::Failed)
+                std::fprintf(stderr, "ssdo: error: %s\n", outcomes[size_t(k)].message.c_str());
+            progress.frame_done(jobs[size_t(k)], outcomes[size_t(k)], seconds_since(t0));
+        }
+    };
+    std::vector<std::thread> pool;
+    for (int i = 1; i < lanes; ++i)
+        pool.emplace_back(lane);
+    lane();
+    for (auto& t : pool)
+        t.join();
+
+    int done = 0, failed = 0, skipped = 0;
+    for (const auto& o : outcomes)
+        (o.kind == FrameOutcome::Done ? done : o.kind == FrameOutcome::Failed ? failed : skipped)++;
+    if (opt.verbosity >= 1) {
+        if (njobs == 1 && done == 1)
+            std::printf("ssdo: %s -> %s (%.2fs)\n", jobs[0].in.c_str(), jobs[0].out.c_str(), outcomes[0].seconds);
+        else if (njobs > 1) {
+            std::printf("ssdo: %d frames: %d done, %d failed, %d skipped, %.1fs\n", njobs, done, failed, skipped,
+                        seconds_since(t0));
+            for (size_t k = 0; k < jobs.size(); ++k)
+                if (outcomes[k].kind == FrameOutcome::Failed)
+                    std::printf("  frame %d failed: %s\n", jobs[k].frame, outcomes[k].message.c_str());
+        }
+    }
+    return failed ? 1 : 0;
 }
 
 int run_scene(const Options& opt)

@@ -152,6 +152,28 @@ const std::vector<OptionDef>& table()
          [](Options& o, const std::string& v) { o.write.compression = v; return std::string(); }},
         {"--no-clobber", "", "off", "do not overwrite an existing output",
          [](Options& o, const std::string&) { o.no_clobber = true; return std::string(); }},
+        {"--frames", "LIST", "", "frames of a sequence pattern (shot.#.exr, %04d, @): 1-100x2,120",
+         [](Options& o, const std::string& v) { o.frames = v; return std::string(); }},
+        {"--framepadding", "N", "4", "digits of the '#' frame pattern",
+         [](Options& o, const std::string& v) {
+             auto e = parse_int(v, o.frame_padding, "--framepadding");
+             if (e.empty() && (o.frame_padding < 1 || o.frame_padding > 10))
+                 e = "--framepadding must be 1..10";
+             return e;
+         }},
+        {"--parallel-frames", "N", "1", "frames processed at once (threads are shared between them)",
+         [](Options& o, const std::string& v) {
+             auto e = parse_int(v, o.parallel_frames, "--parallel-frames");
+             if (e.empty() && (o.parallel_frames < 1 || o.parallel_frames > 64))
+                 e = "--parallel-frames must be 1..64";
+             return e;
+         }},
+        {"--skip-existing", "", "off", "skip frames whose output exists (resume a killed job)",
+         [](Options& o, const std::string&) { o.skip_existing = true; return std::string(); }},
+        {"--skip-bad-frames", "", "on", "a failed frame does not stop the others (always; exit code is still 1)",
+         [](Options&, const std::string&) { return std::string(); }},
+        {"--in-place", "", "off", "allow the output to be the input (still written via a temp file)",
+         [](Options& o, const std::string&) { o.in_place = true; o.write.allow_overwrite_input = true; return std::string(); }},
         {"--preview", "PNG", "", "also write an 8-bit sRGB preview picture",
          [](Options& o, const std::string& v) { o.preview = v; return std::string(); }},
         {"--preview-layer", "NAME", "auto", "layer of the preview: SSAO, SSDO_direct, SSDO_indirect, SSDO_beauty",

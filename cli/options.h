@@ -22,6 +22,12 @@ struct Options {
     int threads = 0;
     int verbosity = 1;  // 0 quiet, 1 normal, 2 verbose
     bool no_clobber = false;
+    // sequences
+    std::string frames;        // --frames list ("" = scan the disk for the pattern)
+    int frame_padding = 4;     // width of '#'
+    bool skip_existing = false;
+    bool in_place = false;
+    int parallel_frames = 1;
     // environment
     std::string env_file;
     float env_color[3] = {1, 1, 1};

@@ -57,7 +57,8 @@ for c in ["SSAO.Y","SSDO_direct.R","SSDO_indirect.R","SSDO_beauty.R","P.X","N.Z"
     assert c in names, (c, names)
 px = inp.read_image("float")
 ao = px[..., names.index("SSAO.Y")]
-assert np.isfinite(px).all()
+new = [i for i, n in enumerate(names) if n.startswith("SSAO") or n.startswith("SSDO_")]
+assert np.isfinite(px[..., new]).all()   # pass-through Z keeps the renderer's inf sky
 assert ao.min() >= 0 and ao.max() <= 1
 assert ao.min() < 0.9, "no occlusion at all on the spheres scene"
 assert spec.get_string_attribute("ssdo:version") != ""

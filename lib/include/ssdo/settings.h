@@ -39,8 +39,9 @@ struct Settings {
     int interleave = 2;
     /// Steps K along each sample direction ("samples on a line"): the sample segment
     /// is tested at K points so occluders a single point test misses are found.
-    /// Range [1, 64]. Default 2.
-    int line_steps = 2;
+    /// Range [1, 64]. Default 4 (tuned on the Cycles fixture: SSAO RMSE 0.022 against
+    /// Cycles' AO pass, against 0.031 with 2 steps).
+    int line_steps = 4;
     /// Geometry-aware (depth + normal) blur that removes the interleaving pattern.
     /// Default on.
     bool blur = true;
@@ -55,10 +56,12 @@ struct Settings {
     /// least `bias · radius` in front of it (suppresses self-occlusion on flat, tessellated
     /// or noisy surfaces). Range [0, 1]. Default 0.02.
     float bias = 0.02f;
-    /// Range check: an occluder farther than `range_check · radius` in front of the
-    /// sample does not occlude (it is a distant surface, not a neighbour).
-    /// Range [1, 1e6]. Default 4 — in units of radius.
-    float range_check = 4.0f;
+    /// Range check, the depth buffer's thickness model: a surface occludes a sample point
+    /// only if it lies less than `range_check · radius` in front of it, i.e. every
+    /// visible surface is taken to be that thick (farther in front, it is a distant
+    /// surface, not a neighbour). In units of radius. Range [0.1, 1e6]. Default 1 (tuned
+    /// on the Cycles fixture: SSAO RMSE 0.022 against 0.054 with 4).
+    float range_check = 1.0f;
     /// How the bounce's sender area A_s of eq. (2) is chosen.
     enum class SenderArea {
         /// Matched to the sampling density: ssdo's senders are found by cosine-distributed

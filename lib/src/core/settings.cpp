@@ -69,8 +69,8 @@ Status Settings::validate() const
         return Status::Error(range_error("blur_depth_tolerance", blur_depth_tolerance, "(0, 1]"));
     if (!in_range(bias, 0.0f, 1.0f))
         return Status::Error(range_error("bias", bias, "[0, 1]"));
-    if (!in_range(range_check, 1.0f, 1e6f))
-        return Status::Error(range_error("range_check", range_check, "[1, 1e6]"));
+    if (!in_range(range_check, 0.1f, 1e6f))
+        return Status::Error(range_error("range_check", range_check, "[0.1, 1e6]"));
     if (sender_mode == SenderArea::Fixed && !(std::isfinite(sender_area) && sender_area > 0 && sender_area <= 1e30f))
         return Status::Error(range_error("sender_area", sender_area, "(0, 1e30]"));
     if ((effects & kEffectAll) == 0 || (effects & ~unsigned(kEffectAll)) != 0)

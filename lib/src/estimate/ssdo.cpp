@@ -53,7 +53,7 @@ struct Context {
     float sender_area;   // constant A_s, or 0 for the density-matched (Auto) rule
     float env_solid_angle;
     float bias_dist, range_dist;
-    std::vector<glm::vec2> pattern;  // M² sets × spp points of a Hammersley set
+    std::vector<glm::vec2> pattern;  // M² interleaved sets × spp points
 };
 
 // The depth test of one point Q on a sample segment (sec. 3.1: "a sample is occluded if
@@ -262,21 +262,26 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.M = s.interleave;
     cx.spp = s.samples_per_pixel();
     cx.sender_area = s.effective_sender_area();
-    cx.env_solid_angle = 2.0f * kPi / float(cx.spp);
+    // One sample's solid angle, 2π/N, with N the directions of a whole interleave block:
+    // the blur merges the block, so that is the count each output pixel stands on.
+    cx.env_solid_angle = 2.0f * kPi / float(cx.spp * cx.M * cx.M);
     cx.bias_dist = s.bias * s.radius;
     cx.range_dist = s.range_check * s.radius;
 
-    // One Hammersley set of spp·M² points; pixel `set` of a block takes every M²-th
-    // point, so each pixel's subset is stratified and the block's union is the whole set.
+    // Each pixel gets a whole stratified set of its own — a Hammersley set of spp points
+    // (u1 = (k + ξ)/spp radial, u2 = radical inverse azimuthal) — so that its own estimate
+    // has low variance even where the blur cannot merge it with its block (silhouettes).
+    // Interleaving offsets the sets of the M² pixels of a block against each other by
+    // ξ = (set + ½)/M² in both coordinates: the block's union is spp·M² distinct,
+    // evenly spread directions, which the blur then merges.
     const int M2 = cx.M * cx.M;
-    const int total = cx.spp * M2;
-    cx.pattern.resize(size_t(total));
-    for (int set = 0; set < M2; ++set)
-        for (int k = 0; k < cx.spp; ++k) {
-            int j = k * M2 + set;
+    cx.pattern.resize(size_t(cx.spp) * size_t(M2));
+    for (int set = 0; set < M2; ++set) {
+        const float xi = (float(set) + 0.5f) / float(M2);
+        for (int k = 0; k < cx.spp; ++k)
             cx.pattern[size_t(set) * size_t(cx.spp) + size_t(k)] =
-                glm::vec2((float(j) + 0.5f) / float(total), radical_inverse2(std::uint32_t(j)));
-        }
+                glm::vec2((float(k) + xi) / float(cx.spp), wrap_add(radical_inverse2(std::uint32_t(k)), xi));
+    }
 
     const int W = frame.width, H = frame.height;
     const size_t n = frame.pixels();

@@ -110,8 +110,9 @@ TEST(Estimate, OpenPlaneUnderUniformMapEqualsTheMapValue)
     EXPECT_GT(cnt.env_lookups, 0u);
     // A uniform map filtered at any level is the same value: exact up to float rounding.
     for (size_t i = 0; i < f.pixels(); ++i)
-        if (f.valid[i])
+        if (f.valid[i]) {
             ASSERT_NEAR(r.direct[3 * i + 1], 0.25f, 1e-5f);
+        }
 }
 
 TEST(Estimate, CornerMatchesClosedFormWithManySamples)
@@ -202,8 +203,9 @@ TEST(Estimate, BounceStaysBoundedAsSendersTouch)
     double prev = -1;
     for (double h = 0.6; h >= 0.05; h -= 0.05) {
         auto [got, expected] = mean_near(g, r.indirect, 3, h, [](double) { return 0.0; });
-        if (prev >= 0)
+        if (prev >= 0) {
             EXPECT_LT(std::fabs(got - prev), 0.08) << "jump at h = " << h;
+        }
         prev = got;
     }
 }
