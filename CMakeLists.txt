@@ -61,6 +61,10 @@ if(SSDO_SANITIZE)
   target_link_options(ssdo_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
+if(SSDO_BUILD_TESTS)
+  enable_testing()  # before the subdirectories, so plugins/ can register their tests too
+endif()
+
 add_subdirectory(lib)
 if(SSDO_BUILD_CLI)
   add_subdirectory(cli)
@@ -71,6 +75,5 @@ endif()
 install(DIRECTORY ocio/ DESTINATION ${CMAKE_INSTALL_DATADIR}/ssdo/ocio)
 
 if(SSDO_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()

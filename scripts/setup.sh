@@ -8,7 +8,7 @@ PACKAGES=(
   libopencolorio-dev opencolorio-tools
   libembree-dev libglm-dev libtbb-dev
   libgtest-dev libbenchmark-dev
-  python3-openimageio python3-numpy
+  python3-openimageio python3-numpy python3-dev pybind11-dev nlohmann-json3-dev
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

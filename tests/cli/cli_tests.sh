@@ -150,5 +150,48 @@ no_clobber() {
   [ "$(cat "$T/out.exr")" = keep ] || fail "existing output was overwritten"
 }
 
+sequence_corrupt_middle_frame() {
+  for f in 0001 0002 0003; do "$SSDO" scene spheres --size 64x48 -o "$T/shot.$f.exr" -q || fail "scene"; done
+  head -c 2000 "$T/shot.0002.exr" > "$T/cut" && mv "$T/cut" "$T/shot.0002.exr"
+  err=$("$SSDO" "$T/shot.#.exr" -o "$T/out.#.exr" --frames 1-3 2>&1); rc=$?
+  [ $rc -eq 1 ] || fail "expected exit 1, got $rc ($err)"
+  [ -s "$T/out.0001.exr" ] && [ -s "$T/out.0003.exr" ] || fail "good frames not written: $(ls "$T")"
+  [ -e "$T/out.0002.exr" ] && fail "a corrupt frame produced an output"
+  grep -q "shot.0002.exr" <<<"$err" || fail "error does not name frame 2: $err"
+  ls -a "$T" | grep -qi tmp && fail "temp files left: $(ls -a "$T")"
+  grep -q "3 frames: 2 done, 1 failed" <<<"$err" || fail "no summary: $err"
+  true
+}
+
+sequence_patterns() {
+  for f in 7 8 9; do "$SSDO" scene cornell --size 32x24 -o "$(printf "$T/a.%04d.exr" $f)" -q || fail "scene"; done
+  "$SSDO" "$T/a.%04d.exr" -o "$T/b.%04d.exr" --frames 7-9x2 -q || fail "%04d pattern"
+  [ -s "$T/b.0007.exr" ] && [ -s "$T/b.0009.exr" ] && [ ! -e "$T/b.0008.exr" ] || fail "--frames 7-9x2 wrong: $(ls "$T")"
+  # no --frames: the frames on disk
+  "$SSDO" "$T/a.#.exr" -o "$T/c.#.exr" -q || fail "scan"
+  [ -s "$T/c.0008.exr" ] || fail "scan missed frame 8"
+  "$SSDO" scene cornell --size 32x24 -o "$T/d.5.exr" -q
+  "$SSDO" "$T/d.@.exr" -o "$T/e.@.exr" --frames 5 -q || fail "@ pattern"
+  [ -s "$T/e.5.exr" ] || fail "@ pattern output"
+  # a missing frame fails alone
+  "$SSDO" "$T/a.#.exr" -o "$T/f.#.exr" --frames 6-7 -q 2>/dev/null; [ $? -eq 1 ] || fail "missing frame should exit 1"
+  [ -s "$T/f.0007.exr" ] || fail "frame 7 not written when 6 was missing"
+}
+
+killed_run_resumes_with_skip_existing() {
+  for f in 1 2 3 4; do "$SSDO" scene spheres --size 320x240 -o "$T/k.000$f.exr" -q || fail scene; done
+  "$SSDO" "$T/k.#.exr" -o "$T/o.#.exr" --frames 1-4 --samples 64 --interleave 1 --threads 1 -q &
+  pid=$!
+  sleep 1; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+  # whatever finished is complete; nothing partial carries a final name
+  for f in "$T"/o.*.exr; do
+    [ -e "$f" ] || continue
+    $PY -c "import sys, OpenImageIO as o; i=o.ImageInput.open(sys.argv[1]); assert i is not None and i.read_image('float') is not None" "$f" \
+      || fail "partial final file $f"
+  done
+  "$SSDO" "$T/k.#.exr" -o "$T/o.#.exr" --frames 1-4 --samples 64 --interleave 1 --skip-existing -q || fail "resume failed"
+  for f in 1 2 3 4; do [ -s "$T/o.000$f.exr" ] || fail "frame $f missing after resume"; done
+}
+
 "$case_name"
 echo "PASS: $case_name"

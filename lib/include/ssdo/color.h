@@ -103,6 +103,19 @@ private:
 ///      or a colourspace named / aliased "sRGB - Texture", "srgb_tx", "sRGB", …;
 ///   4. float files, or no sRGB texture space in the config: the scene_linear role.
 /// Returns the canonical name ("" when the pipeline is empty or nothing applies).
+struct Frame;
+struct Result;
+
+/// Converts the colour AOVs of `frame` (albedo, direct) from `aov_space` into
+/// `working_space`. Position, normal and the valid mask are data and never touched.
+Status convert_frame_colors(Frame& frame, const ColorPipeline& pipeline, const std::string& aov_space,
+                            const std::string& working_space, int nthreads = 0);
+
+/// Converts the colour layers of `result` (SSDO_direct, SSDO_indirect, SSDO_beauty) from
+/// `working_space` into `output_space`. SSAO and SSDO_bent are data and never touched.
+Status convert_result_colors(Result& result, const ColorPipeline& pipeline, const std::string& working_space,
+                             const std::string& output_space, int nthreads = 0);
+
 std::string default_colorspace_for_file(const ColorPipeline& pipeline, const std::string& path,
                                         bool is_float, const std::string& file_colorspace_attr);
 

@@ -68,6 +68,10 @@ struct ReadOptions {
 };
 
 /// Reads and maps the AOVs of `path` into `frame` (camera space).
+/// The camera comes from, in order: `options.camera` when `use_camera`; the EXR
+/// `worldToCamera` + `worldToNDC` attributes; a pinhole fitted to a world-space position
+/// AOV (refused above `max_fit_error_px`); `fallback_hfov`. `frame` is only assigned on
+/// success. `report` (optional) says what was found and why.
 Status read_frame(Frame& frame, const std::string& path, const ReadOptions& options = {},
                   AovReport* report = nullptr);
 

@@ -5,10 +5,12 @@
 /// Seidel, I3D 2009) for renderer AOVs. See compute.h for the calling convention.
 
 #include <ssdo/camera.h>
+#include <ssdo/color.h>
 #include <ssdo/compute.h>
 #include <ssdo/env.h>
 #include <ssdo/frame.h>
 #include <ssdo/io.h>
+#include <ssdo/reference.h>
 #include <ssdo/scene.h>
 #include <ssdo/settings.h>
 #include <ssdo/status.h>

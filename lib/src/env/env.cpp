@@ -121,7 +121,8 @@ Status Environment::from_pixels(int width, int height, std::vector<float> rgb, U
     return Status::OK();
 }
 
-Status Environment::load(const std::string& path, Up up, float rotate_degrees, Environment& out)
+Status Environment::load(const std::string& path, Up up, float rotate_degrees, Environment& out,
+                         const ColorPipeline* color, const std::string& colorspace, const std::string& working_space)
 {
     try {
         auto in = OIIO::ImageInput::open(path);
@@ -130,23 +131,29 @@ Status Environment::load(const std::string& path, Up up, float rotate_degrees, E
         const OIIO::ImageSpec spec = in->spec();
         if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
             return Status::Error(path + ": environment map has no pixels");
-        if (std::int64_t(spec.width) * spec.height > (std::int64_t(1) << 28))
+        if (std::int64_t(spec.width) * spec.height > (std::int64_t(1) << 28) || spec.nchannels > 1024)
             return Status::Error(path + ": environment map is too large");
         const int nch = spec.nchannels;
         std::vector<float> all(size_t(spec.width) * size_t(spec.height) * size_t(nch));
         if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, all.data()))
             return Status::Error(path + ": cannot read environment map: " + in->geterror());
-        // Integer formats are display-encoded images (PNG, JPEG, 8/16-bit TIFF): undo the
-        // sRGB transfer function unless the file says it is linear.
-        const bool integer = !spec.format.is_floating_point();
-        const std::string cs = spec.get_string_attribute("oiio:ColorSpace");
-        const bool linearise = integer && cs != "Linear" && cs != "linear" && cs != "scene_linear";
+        const bool is_float = spec.format.is_floating_point();
+        const std::string file_cs = spec.get_string_attribute("oiio:ColorSpace");
         std::vector<float> rgb(size_t(spec.width) * size_t(spec.height) * 3);
         for (size_t i = 0; i < size_t(spec.width) * size_t(spec.height); ++i)
-            for (int k = 0; k < 3; ++k) {
-                float v = all[i * size_t(nch) + size_t(std::min(k, nch - 1))];
-                rgb[3 * i + size_t(k)] = linearise ? srgb_to_linear(v) : v;
-            }
+            for (int k = 0; k < 3; ++k)
+                rgb[3 * i + size_t(k)] = all[i * size_t(nch) + size_t(std::min(k, nch - 1))];
+        all.clear();
+        if (color && color->valid()) {
+            std::string from = colorspace.empty() ? default_colorspace_for_file(*color, path, is_float, file_cs)
+                                                  : colorspace;
+            if (Status st = color->convert(rgb, from, working_space); !st)
+                return st.with_context(path + ": environment map colourspace");
+        } else if (!is_float && file_cs != "Linear" && file_cs != "linear" && file_cs != "scene_linear") {
+            // Integer formats are display-encoded images (PNG, JPEG, 8/16-bit TIFF).
+            for (float& v : rgb)
+                v = srgb_to_linear(v);
+        }
         return from_pixels(spec.width, spec.height, std::move(rgb), up, rotate_degrees, out).with_context(path);
     } catch (const std::exception& e) {
         return Status::Error(path + ": " + e.what());

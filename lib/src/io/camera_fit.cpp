@@ -1,0 +1,682 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "io/camera_fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace ssdo {
+namespace io {
+
+namespace {
+
+std::string fmt(const char* f, double a)
+{
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), f, a);
+    return buf;
+}
+
+Mat4d transpose(const Mat4d& m)
+{
+    Mat4d r{};
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+            r[size_t(i * 4 + j)] = m[size_t(j * 4 + i)];
+    return r;
+}
+
+double sgn(double v) { return v < 0 ? -1.0 : 1.0; }
+
+// ---- small dense linear algebra, double -------------------------------------------------
+
+// Cyclic Jacobi eigen-decomposition of a symmetric n×n matrix (row-major). Eigenvalues in
+// `w`, eigenvectors in the columns of `v`. n is 12 at most here: speed is irrelevant,
+// accuracy for the smallest eigenvalue is what matters.
+void jacobi_eigen(std::vector<double> a, int n, std::vector<double>& w, std::vector<double>& v)
+{
+    v.assign(size_t(n * n), 0.0);
+    for (int i = 0; i < n; ++i)
+        v[size_t(i * n + i)] = 1.0;
+    auto A = [&](int i, int j) -> double& { return a[size_t(i * n + j)]; };
+    for (int sweep = 0; sweep < 100; ++sweep) {
+        double off = 0, diag = 0;
+        for (int i = 0; i < n; ++i)
+            for (int j = 0; j < n; ++j)
+                (i == j ? diag : off) += A(i, j) * A(i, j);
+        if (off <= 1e-30 * diag || off == 0)
+            break;
+        for (int p = 0; p < n - 1; ++p)
+            for (int q = p + 1; q < n; ++q) {
+                double apq = A(p, q);
+                if (apq == 0)
+                    continue;
+                double theta = (A(q, q) - A(p, p)) / (2 * apq);
+                double t = sgn(theta) / (std::fabs(theta) + std::sqrt(theta * theta + 1));
+                double c = 1 / std::sqrt(t * t + 1), s = t * c;
+                for (int k = 0; k < n; ++k) {
+                    double akp = A(k, p), akq = A(k, q);
+                    A(k, p) = c * akp - s * akq;
+                    A(k, q) = s * akp + c * akq;
+                }
+                for (int k = 0; k < n; ++k) {
+                    double apk = A(p, k), aqk = A(q, k);
+                    A(p, k) = c * apk - s * aqk;
+                    A(q, k) = s * apk + c * aqk;
+                }
+                for (int k = 0; k < n; ++k) {
+                    double vkp = v[size_t(k * n + p)], vkq = v[size_t(k * n + q)];
+                    v[size_t(k * n + p)] = c * vkp - s * vkq;
+                    v[size_t(k * n + q)] = s * vkp + c * vkq;
+                }
+            }
+    }
+    w.resize(size_t(n));
+    for (int i = 0; i < n; ++i)
+        w[size_t(i)] = A(i, i);
+}
+
+// Solves a·x = b (n×n) by Gaussian elimination with partial pivoting.
+bool solve(std::vector<double> a, std::vector<double> b, int n, std::vector<double>& x)
+{
+    for (int c = 0; c < n; ++c) {
+        int piv = c;
+        for (int r = c + 1; r < n; ++r)
+            if (std::fabs(a[size_t(r * n + c)]) > std::fabs(a[size_t(piv * n + c)]))
+                piv = r;
+        if (!(std::fabs(a[size_t(piv * n + c)]) > 1e-300))
+            return false;
+        if (piv != c) {
+            for (int j = 0; j < n; ++j)
+                std::swap(a[size_t(c * n + j)], a[size_t(piv * n + j)]);
+            std::swap(b[size_t(c)], b[size_t(piv)]);
+        }
+        for (int r = c + 1; r < n; ++r) {
+            double f = a[size_t(r * n + c)] / a[size_t(c * n + c)];
+            for (int j = c; j < n; ++j)
+                a[size_t(r * n + j)] -= f * a[size_t(c * n + j)];
+            b[size_t(r)] -= f * b[size_t(c)];
+        }
+    }
+    x.assign(size_t(n), 0.0);
+    for (int r = n - 1; r >= 0; --r) {
+        double s = b[size_t(r)];
+        for (int j = r + 1; j < n; ++j)
+            s -= a[size_t(r * n + j)] * x[size_t(j)];
+        x[size_t(r)] = s / a[size_t(r * n + r)];
+    }
+    for (double v : x)
+        if (!std::isfinite(v))
+            return false;
+    return true;
+}
+
+void mat3_mul(const double a[9], const double b[9], double r[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            t[i * 3 + j] = a[i * 3] * b[j] + a[i * 3 + 1] * b[3 + j] + a[i * 3 + 2] * b[6 + j];
+    std::copy(t, t + 9, r);
+}
+
+double mat3_det(const double m[9])
+{
+    return m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+           m[2] * (m[3] * m[7] - m[4] * m[6]);
+}
+
+bool mat3_inverse(const double m[9], double r[9])
+{
+    double d = mat3_det(m);
+    if (!(std::fabs(d) > 1e-300))
+        return false;
+    r[0] = (m[4] * m[8] - m[5] * m[7]) / d;
+    r[1] = (m[2] * m[7] - m[1] * m[8]) / d;
+    r[2] = (m[1] * m[5] - m[2] * m[4]) / d;
+    r[3] = (m[5] * m[6] - m[3] * m[8]) / d;
+    r[4] = (m[0] * m[8] - m[2] * m[6]) / d;
+    r[5] = (m[2] * m[3] - m[0] * m[5]) / d;
+    r[6] = (m[3] * m[7] - m[4] * m[6]) / d;
+    r[7] = (m[1] * m[6] - m[0] * m[7]) / d;
+    r[8] = (m[0] * m[4] - m[1] * m[3]) / d;
+    return true;
+}
+
+// Nearest orthogonal matrix (polar decomposition by Newton iteration); keeps det's sign.
+void orthonormalise(double r[9])
+{
+    for (int it = 0; it < 30; ++it) {
+        double inv[9];
+        if (!mat3_inverse(r, inv))
+            return;
+        double diff = 0;
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) {
+                double n = 0.5 * (r[i * 3 + j] + inv[j * 3 + i]);
+                diff = std::max(diff, std::fabs(n - r[i * 3 + j]));
+                r[i * 3 + j] = n;
+            }
+        if (diff < 1e-15)
+            break;
+    }
+}
+
+void rodrigues(const double w[3], double r[9])
+{
+    double th = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    if (th < 1e-300) {
+        double id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        std::copy(id, id + 9, r);
+        return;
+    }
+    double k[3] = {w[0] / th, w[1] / th, w[2] / th};
+    double K[9] = {0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0};
+    double K2[9];
+    mat3_mul(K, K, K2);
+    double s = std::sin(th), c = 1 - std::cos(th);
+    for (int i = 0; i < 9; ++i)
+        r[i] = (i % 4 == 0 ? 1.0 : 0.0) + s * K[i] + c * K2[i];
+}
+
+// ---- pinhole model in the computer-vision frame (x right, y down, z forward) ------------
+
+struct Pinhole {
+    double fx = 0, fy = 0, cx = 0, cy = 0;
+    double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    double t[3] = {0, 0, 0};  // applied to centred world points
+};
+
+enum class Model { ZeroSkew, Square, PoseOnly };
+
+struct Centred {
+    double c[3] = {0, 0, 0};
+    std::vector<Correspondence> pts;  // X relative to c: conditioning at 1e6 world units
+};
+
+Centred centre(const std::vector<Correspondence>& in)
+{
+    Centred out;
+    for (const auto& p : in)
+        for (int k = 0; k < 3; ++k)
+            out.c[k] += p.X[k];
+    for (double& v : out.c)
+        v /= double(std::max<size_t>(1, in.size()));
+    out.pts = in;
+    for (auto& p : out.pts)
+        for (int k = 0; k < 3; ++k)
+            p.X[k] -= out.c[k];
+    return out;
+}
+
+double cost(const Pinhole& m, const std::vector<Correspondence>& pts, size_t* behind = nullptr)
+{
+    double s = 0;
+    size_t b = 0;
+    for (const auto& p : pts) {
+        double x = m.R[0] * p.X[0] + m.R[1] * p.X[1] + m.R[2] * p.X[2] + m.t[0];
+        double y = m.R[3] * p.X[0] + m.R[4] * p.X[1] + m.R[5] * p.X[2] + m.t[1];
+        double z = m.R[6] * p.X[0] + m.R[7] * p.X[1] + m.R[8] * p.X[2] + m.t[2];
+        if (!(z > 0)) {
+            ++b;
+            s += 1e6;  // behind the camera: a large, smooth-enough penalty to leave the basin
+            continue;
+        }
+        double du = m.fx * x / z + m.cx - p.u, dv = m.fy * y / z + m.cy - p.v;
+        s += du * du + dv * dv;
+    }
+    if (behind)
+        *behind = b;
+    return s;
+}
+
+// Levenberg–Marquardt on the reprojection error. Rotation updates are multiplicative
+// (R ← exp([ω]×)·R) so the parametrisation never degenerates.
+void refine(Pinhole& m, const std::vector<Correspondence>& pts, Model model, int max_iter = 200)
+{
+    // Full parameter vector: fx fy cx cy ω0 ω1 ω2 t0 t1 t2; `map` picks the model's columns.
+    std::vector<std::vector<int>> map;
+    if (model == Model::ZeroSkew)
+        map = {{0}, {1}, {2}, {3}, {4}, {5}, {6}, {7}, {8}, {9}};
+    else if (model == Model::Square)
+        map = {{0, 1}, {2}, {3}, {4}, {5}, {6}, {7}, {8}, {9}};
+    else
+        map = {{4}, {5}, {6}, {7}, {8}, {9}};
+    const int np = int(map.size());
+    double lambda = 1e-3;
+    double c0 = cost(m, pts);
+    for (int it = 0; it < max_iter; ++it) {
+        std::vector<double> JtJ(size_t(np * np), 0.0), Jtr(size_t(np), 0.0);
+        for (const auto& p : pts) {
+            double Y[3];
+            for (int i = 0; i < 3; ++i)
+                Y[i] = m.R[i * 3] * p.X[0] + m.R[i * 3 + 1] * p.X[1] + m.R[i * 3 + 2] * p.X[2];
+            double x = Y[0] + m.t[0], y = Y[1] + m.t[1], z = Y[2] + m.t[2];
+            if (!(z > 0))
+                continue;
+            double ru = m.fx * x / z + m.cx - p.u, rv = m.fy * y / z + m.cy - p.v;
+            double dudX[3] = {m.fx / z, 0, -m.fx * x / (z * z)};
+            double dvdX[3] = {0, m.fy / z, -m.fy * y / (z * z)};
+            // dXc/dω = −[Y]×
+            double dXdw[3][3] = {{0, Y[2], -Y[1]}, {-Y[2], 0, Y[0]}, {Y[1], -Y[0], 0}};
+            double ju[10] = {x / z, 0, 1, 0}, jv[10] = {0, y / z, 0, 1};
+            for (int k = 0; k < 3; ++k) {
+                ju[4 + k] = dudX[0] * dXdw[0][k] + dudX[1] * dXdw[1][k] + dudX[2] * dXdw[2][k];
+                jv[4 + k] = dvdX[0] * dXdw[0][k] + dvdX[1] * dXdw[1][k] + dvdX[2] * dXdw[2][k];
+                ju[7 + k] = dudX[k];
+                jv[7 + k] = dvdX[k];
+            }
+            double a[10], b[10];
+            for (int i = 0; i < np; ++i) {
+                a[i] = b[i] = 0;
+                for (int c : map[size_t(i)])
+                    a[i] += ju[c], b[i] += jv[c];
+            }
+            for (int i = 0; i < np; ++i) {
+                Jtr[size_t(i)] += a[i] * ru + b[i] * rv;
+                for (int j = 0; j < np; ++j)
+                    JtJ[size_t(i * np + j)] += a[i] * a[j] + b[i] * b[j];
+            }
+        }
+        bool accepted = false;
+        double c1 = c0;
+        while (lambda < 1e12) {
+            std::vector<double> H = JtJ, d;
+            std::vector<double> g(static_cast<size_t>(np), 0.0);
+            for (int i = 0; i < np; ++i) {
+                H[size_t(i * np + i)] += lambda * (JtJ[size_t(i * np + i)] + 1e-12);
+                g[size_t(i)] = -Jtr[size_t(i)];
+            }
+            if (!solve(H, g, np, d)) {
+                lambda *= 10;
+                continue;
+            }
+            double full[10] = {0};
+            for (int i = 0; i < np; ++i)
+                for (int c : map[size_t(i)])
+                    full[c] = d[size_t(i)];
+            Pinhole cand = m;
+            cand.fx += full[0];
+            cand.fy += full[1];
+            cand.cx += full[2];
+            cand.cy += full[3];
+            double dR[9];
+            rodrigues(full + 4, dR);
+            mat3_mul(dR, m.R, cand.R);
+            for (int k = 0; k < 3; ++k)
+                cand.t[k] += full[7 + k];
+            c1 = cost(cand, pts);
+            if (c1 < c0) {
+                m = cand;
+                accepted = true;
+                lambda = std::max(lambda * 0.1, 1e-12);
+                break;
+            }
+            lambda *= 10;
+        }
+        if (!accepted)
+            break;
+        const double gain = c0 - c1;
+        c0 = c1;
+        if (gain <= 1e-14 * c0 || c0 < 1e-24)
+            break;
+    }
+}
+
+// DLT on centred points with Hartley normalisation, then K[R|t] from the 3×4 matrix.
+Status dlt(const Centred& cp, Pinhole& out, std::vector<std::string>& notes)
+{
+    const auto& pts = cp.pts;
+    const size_t n = pts.size();
+    if (n < 12)
+        return Status::Error("too few foreground pixels to fit a camera (" + std::to_string(n) + ", need 12)");
+    double sX = 0, cu = 0, cv = 0, su = 0;
+    for (const auto& p : pts) {
+        sX += std::sqrt(p.X[0] * p.X[0] + p.X[1] * p.X[1] + p.X[2] * p.X[2]);
+        cu += p.u, cv += p.v;
+    }
+    sX /= double(n), cu /= double(n), cv /= double(n);
+    for (const auto& p : pts)
+        su += std::hypot(p.u - cu, p.v - cv);
+    su /= double(n);
+    if (!(sX > 0) || !(su > 0))
+        return Status::Error("the foreground positions are all the same point: cannot fit a camera");
+    const double kX = std::sqrt(3.0) / sX, ku = std::sqrt(2.0) / su;
+    std::vector<double> AtA(144, 0.0);
+    for (const auto& p : pts) {
+        double X[4] = {p.X[0] * kX, p.X[1] * kX, p.X[2] * kX, 1.0};
+        double u = (p.u - cu) * ku, v = (p.v - cv) * ku;
+        double r1[12] = {X[0], X[1], X[2], X[3], 0, 0, 0, 0, -u * X[0], -u * X[1], -u * X[2], -u * X[3]};
+        double r2[12] = {0, 0, 0, 0, X[0], X[1], X[2], X[3], -v * X[0], -v * X[1], -v * X[2], -v * X[3]};
+        for (int i = 0; i < 12; ++i)
+            for (int j = 0; j < 12; ++j)
+                AtA[size_t(i * 12 + j)] += r1[i] * r1[j] + r2[i] * r2[j];
+    }
+    std::vector<double> w, V;
+    jacobi_eigen(AtA, 12, w, V);
+    std::vector<int> order(12);
+    for (int i = 0; i < 12; ++i)
+        order[size_t(i)] = i;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return w[size_t(a)] < w[size_t(b)]; });
+    const double lmax = w[size_t(order[11])], l1 = w[size_t(order[1])];
+    // A second (near-)null direction means the points do not pin the projection down:
+    // coplanar points (a wall filling the frame) or a line.
+    if (!(l1 > 1e-11 * lmax))
+        return Status::Error("the foreground positions are (nearly) coplanar: a pinhole camera cannot be fitted");
+    double Pn[12];
+    for (int i = 0; i < 12; ++i)
+        Pn[i] = V[size_t(i * 12 + order[0])];
+    // Undo the normalisation: P = Tu⁻¹ · Pn · diag(kX, kX, kX, 1).
+    double P[12];
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) {
+            double s = c < 3 ? kX : 1.0;
+            double v = Pn[r * 4 + c] * s;
+            P[r * 4 + c] = v;
+        }
+    for (int c = 0; c < 4; ++c) {
+        double r0 = P[c], r1 = P[4 + c], r2 = P[8 + c];
+        P[c] = r0 / ku + cu * r2;
+        P[4 + c] = r1 / ku + cv * r2;
+    }
+    // Sign: the points must lie in front (positive homogeneous w).
+    size_t pos = 0;
+    for (const auto& p : pts)
+        pos += (P[8] * p.X[0] + P[9] * p.X[1] + P[10] * p.X[2] + P[11]) > 0 ? 1 : 0;
+    if (2 * pos < n)
+        for (double& v : P)
+            v = -v;
+    double M[9] = {P[0], P[1], P[2], P[4], P[5], P[6], P[8], P[9], P[10]};
+    // RQ via K·Kᵀ = M·Mᵀ with K upper triangular ("reverse Cholesky"), then R = K⁻¹·M.
+    double A[9];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            A[i * 3 + j] = M[i * 3] * M[j * 3] + M[i * 3 + 1] * M[j * 3 + 1] + M[i * 3 + 2] * M[j * 3 + 2];
+    double K[9] = {0};
+    K[8] = std::sqrt(A[8]);
+    if (!(K[8] > 0))
+        return Status::Error("the fitted projection is degenerate");
+    K[5] = A[5] / K[8];
+    K[2] = A[2] / K[8];
+    double k11 = A[4] - K[5] * K[5];
+    if (!(k11 > 0))
+        return Status::Error("the fitted projection is degenerate");
+    K[4] = std::sqrt(k11);
+    K[1] = (A[1] - K[2] * K[5]) / K[4];
+    double k00 = A[0] - K[1] * K[1] - K[2] * K[2];
+    if (!(k00 > 0))
+        return Status::Error("the fitted projection is degenerate");
+    K[0] = std::sqrt(k00);
+    double Ki[9];
+    if (!mat3_inverse(K, Ki))
+        return Status::Error("the fitted projection is degenerate");
+    mat3_mul(Ki, M, out.R);
+    double p4[3] = {P[3], P[7], P[11]};
+    for (int i = 0; i < 3; ++i)
+        out.t[i] = Ki[i * 3] * p4[0] + Ki[i * 3 + 1] * p4[1] + Ki[i * 3 + 2] * p4[2];
+    orthonormalise(out.R);
+    const double s = K[8];
+    out.fx = K[0] / s;
+    out.fy = K[4] / s;
+    out.cx = K[2] / s;
+    out.cy = K[5] / s;
+    notes.push_back("DLT: fx " + fmt("%.4f", out.fx) + " px, fy " + fmt("%.4f", out.fy) + " px, skew " +
+                    fmt("%.3g", K[1] / s) + " px");
+    if (mat3_det(out.R) < 0)
+        notes.push_back("the fitted camera is mirrored relative to the world (left-handed world?)");
+    return Status::OK();
+}
+
+// Pinhole (centred computer-vision frame) → ssdo Camera (−z forward, y up).
+void to_camera(const Pinhole& m, const double c[3], int w, int h, Camera& cam)
+{
+    cam.projection = Camera::Projection::Perspective;
+    cam.width = w;
+    cam.height = h;
+    cam.fx = m.fx;
+    cam.fy = m.fy;
+    cam.cx = m.cx;
+    cam.cy = m.cy;
+    Mat4d M = mat4_identity();
+    const double flip[3] = {1, -1, -1};
+    for (int i = 0; i < 3; ++i) {
+        double tc = m.t[i] - (m.R[i * 3] * c[0] + m.R[i * 3 + 1] * c[1] + m.R[i * 3 + 2] * c[2]);
+        for (int j = 0; j < 3; ++j)
+            M[size_t(i * 4 + j)] = flip[i] * m.R[i * 3 + j];
+        M[size_t(i * 4 + 3)] = flip[i] * tc;
+    }
+    cam.world_to_camera = M;
+}
+
+double mean_error(const Pinhole& m, const std::vector<Correspondence>& pts, double* maxe)
+{
+    double s = 0, mx = 0;
+    size_t n = 0;
+    for (const auto& p : pts) {
+        double x = m.R[0] * p.X[0] + m.R[1] * p.X[1] + m.R[2] * p.X[2] + m.t[0];
+        double y = m.R[3] * p.X[0] + m.R[4] * p.X[1] + m.R[5] * p.X[2] + m.t[1];
+        double z = m.R[6] * p.X[0] + m.R[7] * p.X[1] + m.R[8] * p.X[2] + m.t[2];
+        double e = z > 0 ? std::hypot(m.fx * x / z + m.cx - p.u, m.fy * y / z + m.cy - p.v) : 1e30;
+        s += e, mx = std::max(mx, e), ++n;
+    }
+    if (maxe)
+        *maxe = mx;
+    return n ? s / double(n) : 1e30;
+}
+
+}  // namespace
+
+Status camera_from_exr_matrices(Camera& cam, const double w2c_in[16], const double w2ndc_in[16], int dw, int dh,
+                                const std::vector<Correspondence>* samples, std::vector<std::string>& notes)
+{
+    if (dw <= 0 || dh <= 0)
+        return Status::Error("empty display window");
+    Mat4d W, N;
+    for (int i = 0; i < 16; ++i) {
+        W[size_t(i)] = w2c_in[i];
+        N[size_t(i)] = w2ndc_in[i];
+        if (!std::isfinite(W[size_t(i)]) || !std::isfinite(N[size_t(i)]))
+            return Status::Error("worldToCamera / worldToNDC hold non-finite values");
+    }
+    // Imath matrices act on row vectors (p' = p·M); ssdo's on column vectors: transpose once.
+    const Mat4d Wc = transpose(W), Nc = transpose(N);
+    Mat4d Wc_inv;
+    if (!mat4_inverse(Wc, Wc_inv))
+        return Status::Error("worldToCamera is singular");
+    // Column-vector camToNDC: (xh, yh, zh, w) = C · (x, y, z, 1) in the file's camera space.
+    const Mat4d C = mat4_mul(Nc, Wc_inv);
+    auto c = [&](int r, int col) { return C[size_t(r * 4 + col)]; };
+    // Tolerances: the matrices are usually float (M44f), so the product carries ~1e-7
+    // relative error, amplified by the camera's distance from the origin (length units).
+    const double tW = std::sqrt(Wc[3] * Wc[3] + Wc[7] * Wc[7] + Wc[11] * Wc[11]);
+    const double rot_scale = std::sqrt(Wc[0] * Wc[0] + Wc[1] * Wc[1] + Wc[2] * Wc[2]);
+    const double L = std::max(1.0, tW / std::max(rot_scale, 1e-300));
+    const double rel = 1e-4, len = 1e-4 * L;
+    const double k = c(3, 2), m = c(3, 3);
+    const bool persp = std::fabs(m) <= len * std::fabs(k) && std::fabs(c(3, 0)) <= rel * std::fabs(k) &&
+                       std::fabs(c(3, 1)) <= rel * std::fabs(k) && k != 0;
+    const bool ortho = !persp && m != 0 && std::fabs(k) * L <= rel * std::fabs(m) &&
+                       std::fabs(c(3, 0)) * L <= rel * std::fabs(m) && std::fabs(c(3, 1)) * L <= rel * std::fabs(m);
+    if (!persp && !ortho)
+        return Status::Error("worldToNDC is neither a pinhole nor an orthographic projection of worldToCamera's "
+                             "camera space (camToNDC w row = " +
+                             fmt("%.6g", c(3, 0)) + " " + fmt("%.6g", c(3, 1)) + " " + fmt("%.6g", k) + " " +
+                             fmt("%.6g", m) + ")");
+    const double s = persp ? k : m;
+    const double a = c(0, 0) / s, b = c(0, 1) / s, cz = c(0, 2) / s, d = c(0, 3) / s;
+    const double ex = c(1, 0) / s, e = c(1, 1) / s, ez = c(1, 2) / s, g = c(1, 3) / s;
+    if (!(a != 0 && e != 0 && std::isfinite(a) && std::isfinite(e)))
+        return Status::Error("worldToNDC has a zero or non-finite scale");
+    if (std::fabs(b) > rel * std::fabs(a) || std::fabs(ex) > rel * std::fabs(e))
+        return Status::Error("worldToNDC has skew or rotated pixel axes (not supported)");
+    // Camera-space z of a visible sample, in the file's camera frame.
+    auto file_z = [&](const Correspondence& p) {
+        return Wc[8] * p.X[0] + Wc[9] * p.X[1] + Wc[10] * p.X[2] + Wc[11];
+    };
+    double sx = 1, sy = 1, sz = -1;
+    cam.width = dw;
+    cam.height = dh;
+    if (persp) {
+        if (std::fabs(d) > len * std::fabs(a) || std::fabs(g) > len * std::fabs(e))
+            return Status::Error("worldToNDC's centre of projection is not worldToCamera's origin");
+        // ndc.x = a·x/z + cz, ndc.y = e·y/z + ez. With +x right in the file (the OpenEXR
+        // convention), a > 0 means +z is forward: ssdo's −z forward is then z negated.
+        sx = 1;
+        sz = a > 0 ? -1 : 1;
+        if (samples && !samples->empty()) {
+            // The projection alone cannot tell a point from its mirror through the camera
+            // centre; visible samples can.
+            size_t front = 0;
+            for (const auto& p : *samples)
+                front += sz * file_z(p) < 0 ? 1 : 0;
+            if (2 * front < samples->size()) {
+                sx = -1;
+                sz = -sz;
+                notes.push_back("worldToCamera's +x points left (the visible positions are behind the camera "
+                                "otherwise); axes flipped accordingly");
+            }
+        }
+        sy = e * sz > 0 ? 1 : -1;
+        cam.projection = Camera::Projection::Perspective;
+        cam.fx = dw * std::fabs(a);
+        cam.fy = dh * std::fabs(e);
+        cam.cx = dw * cz;
+        cam.cy = dh * ez;
+    } else {
+        if (std::fabs(cz) > rel * std::fabs(a) || std::fabs(ez) > rel * std::fabs(e))
+            return Status::Error("worldToNDC is orthographic but not along worldToCamera's z axis");
+        sx = a > 0 ? 1 : -1;
+        sy = e < 0 ? 1 : -1;
+        sz = -1;
+        if (samples && !samples->empty()) {
+            size_t front = 0;
+            for (const auto& p : *samples)
+                front += sz * file_z(p) < 0 ? 1 : 0;
+            if (2 * front < samples->size())
+                sz = 1;
+        }
+        cam.projection = Camera::Projection::Orthographic;
+        cam.fx = dw * std::fabs(a);
+        cam.fy = dh * std::fabs(e);
+        cam.cx = dw * d;
+        cam.cy = dh * g;
+    }
+    if (sx != 1 || sy != 1 || sz != -1) {
+        std::string axes;
+        if (sx != 1)
+            axes += " x";
+        if (sy != 1)
+            axes += " y";
+        if (sz != -1)
+            axes += " z kept";
+        notes.push_back(std::string("worldToCamera is not in the OpenEXR convention (+x right, +y up, +z forward): "
+                                    "adjusted axes:") +
+                        axes);
+    }
+    const double S[3] = {sx, sy, sz};
+    Mat4d M = Wc;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 4; ++j)
+            M[size_t(i * 4 + j)] *= S[i];
+    cam.world_to_camera = M;
+    // A rigid transform (maybe uniformly scaled) keeps normals correct by its linear part.
+    double maxdev = 0;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            double dot = 0;
+            for (int kk = 0; kk < 3; ++kk)
+                dot += M[size_t(i * 4 + kk)] * M[size_t(j * 4 + kk)];
+            maxdev = std::max(maxdev, std::fabs(dot - (i == j ? rot_scale * rot_scale : 0.0)));
+        }
+    if (maxdev > 1e-3 * rot_scale * rot_scale)
+        notes.push_back("worldToCamera is not rigid (shear or non-uniform scale): normals may be skewed");
+    return cam.validate();
+}
+
+Status fit_pinhole(Camera& cam, const std::vector<Correspondence>& points, int dw, int dh, FitReport& rep)
+{
+    Centred cp = centre(points);
+    Pinhole init;
+    Status s = dlt(cp, init, rep.notes);
+    if (!s)
+        return s;
+    Pinhole a = init;
+    refine(a, cp.pts, Model::ZeroSkew);
+    double amax = 0, amean = mean_error(a, cp.pts, &amax);
+    Pinhole b = a;
+    b.fx = b.fy = 0.5 * (a.fx + a.fy);
+    refine(b, cp.pts, Model::Square);
+    double bmax = 0, bmean = mean_error(b, cp.pts, &bmax);
+    // Square pixels are the norm; take them unless they cost visibly more than free aspect.
+    const bool square = bmean <= amean + std::max(0.01, 0.1 * amean);
+    const Pinhole& best = square ? b : a;
+    rep.mean_px = square ? bmean : amean;
+    rep.max_px = square ? bmax : amax;
+    rep.model = square ? "pinhole, square pixels, zero skew" : "pinhole, zero skew";
+    rep.notes.push_back("zero-skew fit " + fmt("%.4g", amean) + " px mean; square-pixel fit " + fmt("%.4g", bmean) +
+                        " px mean");
+    if (!(best.fx > 0 && best.fy > 0))
+        return Status::Error("the fitted camera has a non-positive focal length");
+    to_camera(best, cp.c, dw, dh, cam);
+    return cam.validate();
+}
+
+Status fit_pose(Camera& cam, const std::vector<Correspondence>& points, FitReport& rep)
+{
+    Centred cp = centre(points);
+    Pinhole init;
+    Status s = dlt(cp, init, rep.notes);
+    if (!s)
+        return s;
+    Pinhole m = init;
+    m.fx = cam.fx, m.fy = cam.fy, m.cx = cam.cx, m.cy = cam.cy;
+    refine(m, cp.pts, Model::PoseOnly);
+    rep.mean_px = mean_error(m, cp.pts, &rep.max_px);
+    rep.model = "given intrinsics, fitted pose";
+    const int w = cam.width, h = cam.height;
+    to_camera(m, cp.c, w, h, cam);
+    return cam.validate();
+}
+
+double reprojection_distance(const Camera& cam, const double X[3], double pu, double pv)
+{
+    const Mat4d& M = cam.world_to_camera;
+    double q[3];
+    for (int i = 0; i < 3; ++i)
+        q[i] = M[size_t(i * 4)] * X[0] + M[size_t(i * 4 + 1)] * X[1] + M[size_t(i * 4 + 2)] * X[2] +
+               M[size_t(i * 4 + 3)];
+    double u, v;
+    if (cam.projection == Camera::Projection::Perspective) {
+        const double z = -q[2];
+        if (!(z > 0))
+            return -1;
+        u = cam.cx + cam.fx * q[0] / z;
+        v = cam.cy - cam.fy * q[1] / z;
+    } else {
+        u = cam.cx + cam.fx * q[0];
+        v = cam.cy - cam.fy * q[1];
+    }
+    return std::hypot(u - pu, v - pv);
+}
+
+void reprojection_error(const Camera& cam, const std::vector<Correspondence>& points, double& mean_px,
+                        double& max_px, std::size_t* behind)
+{
+    double s = 0, mx = 0;
+    size_t n = 0, b = 0;
+    for (const auto& p : points) {
+        const double e = reprojection_distance(cam, p.X, p.u, p.v);
+        if (e < 0) {
+            ++b;
+            continue;
+        }
+        s += e, mx = std::max(mx, e), ++n;
+    }
+    mean_px = n ? s / double(n) : -1;
+    max_px = n ? mx : -1;
+    if (behind)
+        *behind = b;
+}
+
+}  // namespace io
+}  // namespace ssdo

@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: Apache-2.0
+// AovReport::to_string(): what `ssdo inspect` prints.
+
+#include <ssdo/io.h>
+
+#include <cstdio>
+
+namespace ssdo {
+
+std::string AovReport::to_string() const
+{
+    std::string s;
+    s += "preset: " + (preset.empty() ? std::string("(none)") : preset);
+    if (!confidence.empty())
+        s += " (confidence: " + confidence + ")";
+    s += "\n";
+    if (!preset_reason.empty())
+        s += "  why: " + preset_reason + "\n";
+    s += "roles:\n";
+    if (roles.empty())
+        s += "  (none found)\n";
+    for (const Role& r : roles) {
+        std::string chs;
+        for (const auto& c : r.channels)
+            chs += (chs.empty() ? "" : ", ") + c;
+        char head[64];
+        std::snprintf(head, sizeof(head), "  %-9s ", r.role.c_str());
+        s += head + std::string("part ") + r.part + ": " + chs;
+        if (!r.space.empty())
+            s += "  [" + r.space + "]";
+        s += "\n";
+        if (!r.note.empty())
+            s += "            " + r.note + "\n";
+    }
+    s += "camera: " + (camera_source.empty() ? std::string("(none)") : camera_source) + "\n";
+    if (reprojection_error_mean >= 0) {
+        char buf[128];
+        std::snprintf(buf, sizeof(buf), "  position AOV reprojection error: mean %.4g px, max %.4g px\n",
+                      reprojection_error_mean, reprojection_error_max);
+        s += buf;
+    }
+    if (!notes.empty()) {
+        s += "notes:\n";
+        for (const auto& n : notes)
+            s += "  - " + n + "\n";
+    }
+    return s;
+}
+
+}  // namespace ssdo
