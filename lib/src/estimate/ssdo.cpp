@@ -53,59 +53,70 @@ struct Context {
     float sender_area;   // constant A_s, or 0 for the density-matched (Auto) rule
     float env_solid_angle;
     float bias_dist, range_dist;
-    std::vector<glm::vec2> pattern;  // M² interleaved sets × spp points
+    // The projection, in float and relative to the data window (the hot loop's copy).
+    bool ortho;
+    float fx, fy, cx, cy, width_f, height_f;
+    std::vector<glm::vec3> pattern;  // M² interleaved sets × spp local directions (z = normal)
 };
 
 // The depth test of one point Q on a sample segment (sec. 3.1: "a sample is occluded if
 // the surface at its pixel lies in front of it"). The surface is taken as the tangent
 // plane of the pixel's point, intersected with Q's own view ray, so that flat surfaces
-// are reconstructed exactly between pixel centres (no self-occlusion on planes at
-// grazing angles). An occluder counts only if it lies between bias·r and
-// range_check·r in front of Q: nearer is noise, farther is a distant surface that the
-// depth buffer cannot say anything about (the range check).
+// are reconstructed exactly between pixel centres (no self-occlusion on planes, even at
+// grazing angles). Distances are camera depths (−z): an occluder counts only if Q lies
+// more than bias·r behind it and the pixel's point is less than range_check·r in front
+// of Q — nearer is noise, farther is a distant surface (the range check / thickness).
+// Kept branch-light and in float: it runs samples × line steps times per pixel.
 inline bool test_point(const Context& cx, const glm::vec3& q, size_t& sender)
 {
     const Frame& f = cx.frame;
+    const float dq = -q.z;  // Q's depth
     float px, py;
-    float qa[3] = {q.x, q.y, q.z};
-    if (!f.camera.project(qa, px, py))
-        return false;
-    float fx = std::floor(px) - float(f.origin_x), fy = std::floor(py) - float(f.origin_y);
-    if (!(fx >= 0 && fy >= 0 && fx < float(f.width) && fy < float(f.height)))
-        return false;  // off-screen: the depth buffer knows nothing, call it open
-    size_t idx = size_t(fy) * size_t(f.width) + size_t(fx);
+    if (cx.ortho) {
+        px = cx.cx + cx.fx * q.x;
+        py = cx.cy - cx.fy * q.y;
+    } else {
+        if (!(dq > 0))
+            return false;  // behind the camera: nothing on screen can hide it
+        float inv = 1.0f / dq;
+        px = cx.cx + cx.fx * q.x * inv;
+        py = cx.cy - cx.fy * q.y * inv;
+    }
+    if (!(px >= 0 && py >= 0 && px < cx.width_f && py < cx.height_f))
+        return false;  // off-screen (or NaN): the depth buffer knows nothing, call it open
+    const size_t idx = size_t(int(py)) * size_t(f.width) + size_t(int(px));
     if (!f.valid[idx])
         return false;
-    const glm::vec3 S(f.position[3 * idx], f.position[3 * idx + 1], f.position[3 * idx + 2]);
-    const glm::vec3 NS(f.normal[3 * idx], f.normal[3 * idx + 1], f.normal[3 * idx + 2]);
-    glm::vec3 o(0.0f), u;
-    if (f.camera.projection == Camera::Projection::Orthographic) {
-        o = glm::vec3(q.x, q.y, 0.0f);
-        u = glm::vec3(0.0f, 0.0f, -1.0f);
-    } else {
-        float len = glm::length(q);
-        if (!(len > 0))
-            return false;
-        u = q / len;
-    }
-    const float tq = glm::dot(q - o, u);
-    const float gap_ray = tq - glm::dot(S - o, u);  // how far the pixel's point is in front of Q
-    const float denom = glm::dot(u, NS);
+    const float* sp = &f.position[3 * idx];
+    const float* sn = &f.normal[3 * idx];
+    const glm::vec3 S(sp[0], sp[1], sp[2]), NS(sn[0], sn[1], sn[2]);
+    const float gap = dq + S.z;  // how far the pixel's point lies in front of Q, in depth
+    if (!(gap < cx.range_dist && gap > -cx.range_dist))
+        return false;
     bool behind;
-    if (std::fabs(denom) > 0.1f) {
-        // Well-conditioned: where Q's own ray meets the pixel's tangent plane.
-        float ts = glm::dot(S - o, NS) / denom;
-        behind = tq - ts > cx.bias_dist;
+    if (cx.ortho) {
+        if (NS.z * NS.z > 0.01f) {
+            // Q's ray is (q.x, q.y, z): it meets the tangent plane at depth ds.
+            float ds = -(S.z - (NS.x * (q.x - S.x) + NS.y * (q.y - S.y)) / NS.z);
+            behind = dq - ds > cx.bias_dist;
+        } else {
+            behind = glm::dot(q - S, NS) < -cx.bias_dist;
+        }
     } else {
-        // Grazing tangent plane (near a horizon or a silhouette): the intersection above is
-        // ill-conditioned, so ask only which side of the plane Q is on.
-        behind = glm::dot(q - S, NS) < -cx.bias_dist;
+        const float qn = glm::dot(q, NS);
+        if (qn * qn > 0.01f * glm::dot(q, q)) {
+            // Q's ray is t·q (Q at t = 1): it meets the tangent plane at t_s.
+            float ts = glm::dot(S, NS) / qn;
+            behind = (1.0f - ts) * dq > cx.bias_dist;
+        } else {
+            // Grazing tangent plane (near a horizon or a silhouette): the intersection is
+            // ill-conditioned, so ask only which side of the plane Q is on.
+            behind = glm::dot(q - S, NS) < -cx.bias_dist;
+        }
     }
-    if (behind && gap_ray < cx.range_dist && gap_ray > -cx.range_dist) {
+    if (behind)
         sender = idx;
-        return true;
-    }
-    return false;
+    return behind;
 }
 
 // Samples on a line (K steps per direction): the segment [0, r] along ω is tested at K
@@ -141,28 +152,31 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
     const size_t i = size_t(y) * size_t(f.width) + size_t(x);
     const glm::vec3 P(f.position[3 * i], f.position[3 * i + 1], f.position[3 * i + 2]);
     const glm::vec3 N(f.normal[3 * i], f.normal[3 * i + 1], f.normal[3 * i + 2]);
-    glm::vec3 T, B;
-    orthonormal_basis(N, T, B);
+    glm::vec3 T0, B0;
+    orthonormal_basis(N, T0, B0);
 
     // The pattern depends on the pixel's place in its M×M block (interleaving) and on a
-    // per-block toroidal shift hashed from the block's display coordinates and the seed:
-    // fixed along a sequence (no flicker), independent of threads.
+    // per-block rotation about the normal hashed from the block's display coordinates and
+    // the seed (a toroidal shift of the azimuth): fixed along a sequence (no flicker),
+    // independent of threads.
     const int gx = x + f.origin_x, gy = y + f.origin_y;
     const int M = cx.M;
     const int set = ((gx % M + M) % M) + M * ((gy % M + M) % M);
     const int bx = gx >= 0 ? gx / M : -((-gx + M - 1) / M);
     const int by = gy >= 0 ? gy / M : -((-gy + M - 1) / M);
     const std::uint32_t bh = hash_combine(hash_combine(cx.s.seed, std::uint32_t(bx)), std::uint32_t(by));
-    const float shift1 = hash_to_unit(bh), shift2 = hash_to_unit(hash_u32(bh ^ 0x68bc21ebu));
+    const float angle = 6.28318530717958647692f * hash_to_unit(bh);
+    const float ca = std::cos(angle), sa = std::sin(angle);
+    const glm::vec3 T = ca * T0 + sa * B0, B = ca * B0 - sa * T0;
     const std::uint32_t ph = hash_combine(hash_combine(cx.s.seed ^ 0x2545f491u, std::uint32_t(gx)), std::uint32_t(gy));
 
-    const glm::vec2* pat = &cx.pattern[size_t(set) * size_t(cx.spp)];
+    const glm::vec3* pat = &cx.pattern[size_t(set) * size_t(cx.spp)];
     int open = 0;
     glm::vec3 bent(0.0f), dir_sum(0.0f), ind_sum(0.0f);
     std::uint64_t tests = 0, lookups = 0;
     for (int k = 0; k < cx.spp; ++k) {
-        glm::vec3 l = cosine_hemisphere(wrap_add(pat[k].x, shift1), wrap_add(pat[k].y, shift2));
-        glm::vec3 w = l.x * T + l.y * B + l.z * N;
+        const glm::vec3& l = pat[k];
+        const glm::vec3 w = l.x * T + l.y * B + l.z * N;
         float jitter = hash_to_unit(hash_combine(ph, std::uint32_t(k)));
         SampleHit h = test_direction(cx, P, w, jitter, tests);
         if (!h.occluded) {
@@ -251,7 +265,8 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     if (Status st = frame.validate(); !st)
         return st;
 
-    Context cx{frame, s, env, false, false, false, false, false, {0, 0, 0}, 0, 0, 0, 0, 0, 0, {}};
+    Context cx{frame, s, env, false, false, false, false, false, {0, 0, 0}, 0, 0, 0, 0, 0, 0,
+               false, 0, 0, 0, 0, 0, 0, {}};
     cx.want_ao = (s.effects & kEffectAO) != 0;
     cx.want_direct = (s.effects & kEffectDirect) != 0;
     // The bounce needs the senders' direct radiance: without the AOV there is no effect.
@@ -267,6 +282,10 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.env_solid_angle = 2.0f * kPi / float(cx.spp * cx.M * cx.M);
     cx.bias_dist = s.bias * s.radius;
     cx.range_dist = s.range_check * s.radius;
+    cx.ortho = frame.camera.projection == Camera::Projection::Orthographic;
+    cx.fx = float(frame.camera.fx), cx.fy = float(frame.camera.fy);
+    cx.cx = float(frame.camera.cx - frame.origin_x), cx.cy = float(frame.camera.cy - frame.origin_y);
+    cx.width_f = float(frame.width), cx.height_f = float(frame.height);
 
     // Each pixel gets a whole stratified set of its own — a Hammersley set of spp points
     // (u1 = (k + ξ)/spp radial, u2 = radical inverse azimuthal) — so that its own estimate
@@ -280,7 +299,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
         const float xi = (float(set) + 0.5f) / float(M2);
         for (int k = 0; k < cx.spp; ++k)
             cx.pattern[size_t(set) * size_t(cx.spp) + size_t(k)] =
-                glm::vec2((float(k) + xi) / float(cx.spp), wrap_add(radical_inverse2(std::uint32_t(k)), xi));
+                cosine_hemisphere((float(k) + xi) / float(cx.spp), wrap_add(radical_inverse2(std::uint32_t(k)), xi));
     }
 
     const int W = frame.width, H = frame.height;
