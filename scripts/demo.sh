@@ -9,6 +9,6 @@ bash scripts/build.sh
 mkdir -p demo
 SSDO=build/cli/ssdo
 $SSDO scene cornell --size 640x480 -o demo/aovs.exr --mesh demo/cornell.obj
-$SSDO demo/aovs.exr -o demo/ssdo.exr --env-color 0.6,0.7,0.9 --preview demo/ssdo.png
+$SSDO demo/aovs.exr -o demo/ssdo.exr --env-color 0.6,0.7,0.9 --beauty-direct --preview demo/ssdo.png
 $SSDO demo/aovs.exr -o demo/ssao.exr --effects ao --preview demo/ssao.png -q
 echo "demo: wrote demo/ssdo.exr, demo/ssdo.png (SSDO_beauty) and demo/ssao.png (SSAO)"
