@@ -1,0 +1,45 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+/// @file plan.h
+/// The plan: before estimating, decide which effects run, from what was asked and what
+/// the frame's AOVs and the environment can support — "simulate only the effects a
+/// scene calls for". Every rule is written down in plan.cpp where it is applied.
+
+#include <ssdo/env.h>
+#include <ssdo/frame.h>
+#include <ssdo/settings.h>
+#include <ssdo/status.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace ssdo {
+
+/// What the planner decided for one effect.
+struct PlanStep {
+    std::string effect;  ///< "ao", "direct", "indirect", "beauty"
+    bool run = false;
+    std::string how;     ///< the estimator and shortcut used, or why it is skipped
+};
+
+/// The plan of one frame.
+struct Plan {
+    unsigned effects = 0;               ///< Effect bits that will run (pass as Settings::effects)
+    bool beauty = false;                ///< SSDO_beauty will be composed
+    bool constant_environment = false;  ///< direct = AO × L, no environment look-ups
+    std::vector<PlanStep> steps;
+    std::uint64_t pixels_total = 0;
+    std::uint64_t pixels_foreground = 0;  ///< pixels that will be estimated
+    std::uint64_t estimated_samples = 0;  ///< foreground × samples per pixel
+    std::uint64_t estimated_depth_tests = 0;
+    std::uint64_t estimated_env_lookups = 0;
+    /// Multi-line report for `--explain` (the "estimated" part).
+    std::string to_string() const;
+};
+
+/// Plans `frame` under `settings` and `env`. Fails only when nothing that was asked for
+/// can run (e.g. only `indirect` was requested and the frame has no direct-light AOV).
+Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Settings& settings);
+
+}  // namespace ssdo

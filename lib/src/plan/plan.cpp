@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <ssdo/plan.h>
+
+#include <sstream>
+
+namespace ssdo {
+
+namespace {
+// True when any foreground pixel has a non-zero value in a 3-channel buffer.
+bool any_nonzero(const Frame& f, const std::vector<float>& buf)
+{
+    if (buf.empty())
+        return false;
+    for (size_t i = 0; i < f.pixels(); ++i)
+        if (f.valid[i] && (buf[3 * i] > 0 || buf[3 * i + 1] > 0 || buf[3 * i + 2] > 0))
+            return true;
+    return false;
+}
+}  // namespace
+
+Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Settings& s)
+{
+    if (Status st = s.validate(); !st)
+        return st;
+    if (Status st = frame.validate(); !st)
+        return st;
+    Plan p;
+    p.pixels_total = frame.pixels();
+    for (auto v : frame.valid)
+        p.pixels_foreground += v ? 1 : 0;
+    const std::uint64_t spp = std::uint64_t(s.samples_per_pixel());
+
+    // Rule: sky, background and alpha-0 pixels are not estimated (Frame::valid).
+    // Rule: AO needs only position and normal, which every Frame has.
+    if (s.effects & kEffectAO) {
+        p.effects |= kEffectAO;
+        p.steps.push_back({"ao", true, "depth-buffer visibility, " + std::to_string(spp) + " directions × " +
+                                           std::to_string(s.line_steps) + " steps per pixel"});
+    } else {
+        p.steps.push_back({"ao", false, "not requested"});
+    }
+
+    // Rule: a constant environment turns directional occlusion into AO × L — no
+    // per-sample look-ups (compute() takes this path; the result equals the full path).
+    p.constant_environment = env.is_constant();
+    if (s.effects & kEffectDirect) {
+        float m[3];
+        env.mean(m);
+        if (m[0] <= 0 && m[1] <= 0 && m[2] <= 0 && p.constant_environment) {
+            p.steps.push_back({"direct", false, "the environment is black"});
+        } else {
+            p.effects |= kEffectDirect;
+            p.steps.push_back({"direct", true, p.constant_environment
+                                                   ? "constant environment: AO × L, no look-ups"
+                                                   : "environment map, pre-filtered to 2π/N per look-up"});
+        }
+    } else {
+        p.steps.push_back({"direct", false, "not requested"});
+    }
+
+    // Rule: no bounce without the senders' direct light, or when it is zero everywhere
+    // in the foreground (nothing to bounce).
+    if (s.effects & kEffectIndirect) {
+        if (frame.direct.empty())
+            p.steps.push_back({"indirect", false, "no direct-light AOV to bounce"});
+        else if (!any_nonzero(frame, frame.direct))
+            p.steps.push_back({"indirect", false, "the direct-light AOV is zero in the foreground"});
+        else {
+            p.effects |= kEffectIndirect;
+            p.steps.push_back({"indirect", true, "one bounce from occluding pixels' direct radiance"});
+        }
+    } else {
+        p.steps.push_back({"indirect", false, "not requested"});
+    }
+
+    // Rule: the beauty needs albedo and some light to multiply it with.
+    p.beauty = !frame.albedo.empty() && (p.effects & (kEffectDirect | kEffectIndirect));
+    p.steps.push_back({"beauty", p.beauty,
+                       p.beauty ? "albedo × (direct + indirect)"
+                                : (frame.albedo.empty() ? "no albedo AOV" : "no light layer runs")});
+
+    if (!(p.effects & s.effects))
+        return Status::Error("none of the requested effects (" + format_effects(s.effects) +
+                             ") can run on this frame: " +
+                             (frame.direct.empty() ? "it has no direct-light AOV" : "its inputs are empty"));
+    // Something must be estimated for direct/indirect even when AO is not written.
+    const bool estimate = (p.effects & kEffectAll) != 0;
+    p.estimated_samples = estimate ? p.pixels_foreground * spp : 0;
+    p.estimated_depth_tests = p.estimated_samples * std::uint64_t(s.line_steps);
+    p.estimated_env_lookups = (p.effects & kEffectDirect) && !p.constant_environment ? p.estimated_samples : 0;
+    dst = std::move(p);
+    return Status::OK();
+}
+
+std::string Plan::to_string() const
+{
+    std::ostringstream os;
+    os << "plan:\n";
+    for (const PlanStep& st : steps)
+        os << "  " << (st.run ? "run  " : "skip ") << st.effect << ": " << st.how << "\n";
+    os << "  pixels: " << pixels_foreground << " of " << pixels_total << " estimated (the rest is background)\n";
+    os << "  estimated cost: " << estimated_samples << " samples, " << estimated_depth_tests << " depth tests, "
+       << estimated_env_lookups << " environment look-ups\n";
+    return os.str();
+}
+
+}  // namespace ssdo
