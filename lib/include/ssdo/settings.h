@@ -79,6 +79,20 @@ struct Settings {
     SenderArea sender_mode = SenderArea::Auto;
     /// Sender area in world units² for SenderArea::Fixed. Range (0, 1e30]. Default 0 (unused).
     float sender_area = 0.0f;
+    /// The AO / visibility estimator.
+    enum class Estimator {
+        /// Ritschel et al. 2009: point samples in the hemisphere, depth-buffer tests
+        /// (with samples on a line). Computes every effect.
+        SSDO,
+        /// Ground-Truth AO, Jimenez et al. 2016: horizon search along screen-space slices,
+        /// analytic cosine-weighted integral. SSAO (and direct = AO × L) only.
+        GTAO,
+        /// Visibility bitmasks, Therrien et al. 2023: slices with a sector bitmask and a
+        /// constant thickness. SSAO (and direct = AO × L) only.
+        Bitmask,
+    };
+    /// Estimator. Default SSDO.
+    Estimator estimator = Estimator::SSDO;
     /// Effects to compute (bit set of Effect). The planner drops effects the inputs
     /// cannot support. Default all.
     unsigned effects = kEffectAll;
