@@ -180,7 +180,10 @@ void Environment::lookup(const double dir[3], float solid_angle, float rgb[3]) c
         return;
     }
     x /= len, y /= len, z /= len;
-    double phi = std::atan2(x, -z) - m.rotate;  // 0 looks down −z: the map's centre column
+    // 0 looks down −z: the map's centre column. Adding the rotation turns the map's
+    // content counter-clockwise about up (right-hand rule): for +90° what the centre
+    // showed is seen 90° to the left of it.
+    double phi = std::atan2(x, -z) + m.rotate;
     double u = 0.5 + phi / (2 * kPi);
     u -= std::floor(u);
     double v = std::acos(std::clamp(y, -1.0, 1.0)) / kPi;

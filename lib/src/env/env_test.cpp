@@ -1,0 +1,111 @@
+// SPDX-License-Identifier: Apache-2.0
+// The environment's orientation conventions (docs/environment.md) and its pre-filter.
+#include <ssdo/env.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace ssdo;
+
+namespace {
+// A lat-long map whose texel (x, y) has the value (u, v, 0) of its centre: a look-up
+// returns where in the map a direction lands.
+Environment uv_map(Environment::Up up, float rotate = 0, int W = 360, int H = 180)
+{
+    std::vector<float> px(size_t(W) * size_t(H) * 3);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            float* p = &px[3 * (size_t(y) * size_t(W) + size_t(x))];
+            p[0] = (float(x) + 0.5f) / float(W);
+            p[1] = (float(y) + 0.5f) / float(H);
+            p[2] = 0;
+        }
+    Environment e;
+    EXPECT_TRUE(Environment::from_pixels(W, H, std::move(px), up, rotate, e));
+    return e;
+}
+
+void expect_uv(const Environment& e, double x, double y, double z, float u, float v, const char* what)
+{
+    double d[3] = {x, y, z};
+    float rgb[3];
+    e.lookup(d, 0.0f, rgb);
+    // Tolerance: half a texel (1/360) — bilinear filtering of a linear ramp is exact
+    // except across the u wrap, which these directions avoid.
+    EXPECT_NEAR(rgb[0], u, 0.003f) << what;
+    EXPECT_NEAR(rgb[1], v, 0.006f) << what;
+}
+}  // namespace
+
+TEST(Environment, YUpOrientationMatchesTheDocs)
+{
+    Environment e = uv_map(Environment::Up::Y);
+    expect_uv(e, 0, 0, -1, 0.5f, 0.5f, "-z is the centre");
+    expect_uv(e, 1, 0, 0, 0.75f, 0.5f, "+x is at u = 0.75");
+    expect_uv(e, -1, 0, 0, 0.25f, 0.5f, "-x is at u = 0.25");
+    expect_uv(e, 0, 0.7071, -0.7071, 0.5f, 0.25f, "45° up is v = 0.25");
+}
+
+TEST(Environment, ZUpOrientationMatchesCycles)
+{
+    Environment e = uv_map(Environment::Up::Z);
+    expect_uv(e, 1, 0, 0, 0.5f, 0.5f, "+x is the centre (Cycles' equirectangular)");
+    expect_uv(e, 0, 1, 0, 0.25f, 0.5f, "+y is at u = 0.25");
+    expect_uv(e, 0, -1, 0, 0.75f, 0.5f, "-y is at u = 0.75");
+    expect_uv(e, 0.7071, 0, 0.7071, 0.5f, 0.25f, "45° up is v = 0.25");
+}
+
+TEST(Environment, RotationSpinsAboutUp)
+{
+    // +90°, counter-clockwise seen from above (right-hand rule about +y): the content that
+    // was at −z (u = 0.5) moves to −x, and what was at +x (u = 0.75) moves to −z.
+    Environment e = uv_map(Environment::Up::Y, 90);
+    expect_uv(e, -1, 0, 0, 0.5f, 0.5f, "after +90°, -x sees the old centre");
+    expect_uv(e, 0, 0, -1, 0.75f, 0.5f, "after +90°, -z sees the old +x");
+    Environment ez = uv_map(Environment::Up::Z, 90);
+    expect_uv(ez, 0, 1, 0, 0.5f, 0.5f, "z up, +90°: +y sees the old centre (+x)");
+}
+
+TEST(Environment, PrefilterKeepsTheMeanAndSmooths)
+{
+    // A map with one bright texel band: a wide cone averages it, a narrow one does not.
+    const int W = 64, H = 32;
+    std::vector<float> px(size_t(W) * size_t(H) * 3, 0.0f);
+    for (int x = 0; x < W; ++x)
+        for (int c = 0; c < 3; ++c)
+            px[3 * (size_t(16) * W + size_t(x)) + size_t(c)] = 32.0f;  // the horizon row
+    Environment e;
+    ASSERT_TRUE(Environment::from_pixels(W, H, std::move(px), Environment::Up::Y, 0, e));
+    double horizon[3] = {0, 0, -1};
+    float sharp[3], wide[3];
+    e.lookup(horizon, 0.0f, sharp);
+    e.lookup(horizon, 2.0f, wide);
+    EXPECT_GT(sharp[0], 10.0f);
+    EXPECT_LT(wide[0], sharp[0]);
+    EXPECT_GT(wide[0], 0.0f);
+    float m[3];
+    e.mean(m);
+    // One row of 32 in 32 rows, weighted by cos(latitude) ≈ 1 at the horizon, over a sum of
+    // weights ≈ 32·2/π: about π/2 — the mean keeps the energy (±10 % for the coarse rows).
+    EXPECT_NEAR(m[0], 1.5708f, 0.16f);
+}
+
+TEST(Environment, NonFiniteTexelsAreNotLight)
+{
+    std::vector<float> px(4 * 2 * 3, 1.0f);
+    px[0] = std::nanf("");
+    px[1] = INFINITY;
+    px[2] = -5.0f;
+    Environment e;
+    ASSERT_TRUE(Environment::from_pixels(4, 2, std::move(px), Environment::Up::Y, 0, e));
+    for (double z : {-1.0, 1.0}) {
+        double d[3] = {0.3, 0.2, z};
+        float rgb[3];
+        e.lookup(d, 0.5f, rgb);
+        for (float v : rgb)
+            EXPECT_TRUE(std::isfinite(v) && v >= 0);
+    }
+    Environment bad;
+    EXPECT_FALSE(Environment::from_pixels(4, 2, std::vector<float>(5), Environment::Up::Y, 0, bad));
+}
