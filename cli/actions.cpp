@@ -289,13 +289,12 @@ int run_inspect(const Options& opt)
             rc = fail(in, st);
             continue;
         }
+        // The report already carries the data window, camera and effects; only the count
+        // of pixels that will be estimated comes from the frame itself.
         size_t fg = 0;
         for (auto v : frame.valid)
             fg += v ? 1 : 0;
-        std::printf("  data window: %dx%d at (%d, %d); %zu foreground pixels\n", frame.width, frame.height,
-                    frame.origin_x, frame.origin_y, fg);
-        std::printf("  effects supported: ao, direct%s%s\n", frame.direct.empty() ? "" : ", indirect",
-                    frame.albedo.empty() ? "" : ", beauty");
+        std::printf("foreground: %zu of %zu pixels\n", fg, frame.pixels());
     }
     return rc;
 }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "options.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <functional>
@@ -180,8 +181,76 @@ const std::vector<OptionDef>& table()
          [](Options& o, const std::string& v) { o.preview_layer = v; return std::string(); }},
         {"--preview-exposure", "STOPS", "0", "exposure of colour previews",
          [](Options& o, const std::string& v) { return parse_float(v, o.preview_exposure, "--preview-exposure"); }},
-        {"--preset", "NAME", "auto", "renderer preset of the input AOVs (auto = detect)",
+        {"--preset", "NAME", "auto",
+         "renderer preset of the input AOVs: auto (detect), generic, cycles, arnold, renderman, vray, karma, redshift",
          [](Options& o, const std::string& v) { o.read.preset = v; return std::string(); }},
+        {"--aov", "ROLE=CH[:Q]...", "",
+         "map a role to channels, repeatable (see docs/conventions.md). ROLE: position normal depth albedo direct "
+         "alpha; CH: full names 'N.X,N.Y,N.Z', one layer 'N', or empty to keep the preset's; Q: world camera "
+         "camera_lh (position/normal), signed unit01 (normal), planar ray invz raw neg ramp=D0,D1 (depth), "
+         "radiance lighting (direct). e.g. --aov normal=N:camera:unit01 --aov depth=VRayZDepth:ramp=0,1000",
+         [](Options& o, const std::string& v) {
+             const auto eq = v.find('=');
+             if (eq == std::string::npos || eq == 0)
+                 return "--aov needs ROLE=CHANNELS[:QUALIFIER]..., got '" + v + "'";
+             const std::string role = v.substr(0, eq), value = v.substr(eq + 1);
+             if (auto st = ssdo::check_aov_override(role, value); !st)
+                 return st.message();
+             o.read.aov_overrides.push_back({role, value});
+             return std::string();
+         }},
+        {"--fov", "DEG", "", "horizontal field of view of a pinhole camera, for files without camera matrices or "
+                             "world positions (with --camera-matrix: the camera, overriding the file)",
+         [](Options& o, const std::string& v) {
+             float f = 0;
+             auto e = parse_float(v, f, "--fov");
+             if (e.empty() && !(f > 0 && f < 180))
+                 e = "--fov must be between 0 and 180 degrees, got '" + v + "'";
+             o.read.fallback_hfov = f;
+             return e;
+         }},
+        {"--ortho-width", "W", "", "orthographic camera, W world units across the image (like --fov otherwise)",
+         [](Options& o, const std::string& v) {
+             float f = 0;
+             auto e = parse_float(v, f, "--ortho-width");
+             if (e.empty() && !(f > 0))
+                 e = "--ortho-width must be positive, got '" + v + "'";
+             o.read.fallback_ortho_width = f;
+             return e;
+         }},
+        {"--camera-matrix", "M", "",
+         "world-to-camera 4x4 as 16 numbers row by row ('a,b,...' or quoted with spaces): row-major, acting on "
+         "column vectors (p_cam = M p_world), camera space +x right, +y up, looking down -z (the inverse of a "
+         "Blender/Maya/Houdini camera's world matrix; OpenEXR's worldToCamera is the transpose with z negated). "
+         "Needs --fov or --ortho-width",
+         [](Options& o, const std::string& v) {
+             std::string text = v;
+             for (char& c : text)
+                 if (c == ',' || c == ';' || c == '[' || c == ']' || c == '(' || c == ')')
+                     c = ' ';
+             std::stringstream ss(text);
+             std::string item;
+             std::vector<double> m;
+             while (ss >> item) {
+                 float f = 0;
+                 if (auto e = parse_float(item, f, "--camera-matrix"); !e.empty())
+                     return e;
+                 m.push_back(std::strtod(item.c_str(), nullptr));
+             }
+             if (m.size() != 16)
+                 return "--camera-matrix needs 16 numbers, got " + std::to_string(m.size());
+             if (std::fabs(m[12]) > 1e-9 || std::fabs(m[13]) > 1e-9 || std::fabs(m[14]) > 1e-9 ||
+                 std::fabs(m[15] - 1) > 1e-9)
+                 return std::string("--camera-matrix: the last row must be 0 0 0 1 (a rigid world-to-camera "
+                                    "transform, row-major)");
+             ssdo::Mat4d mat, inv;
+             std::copy(m.begin(), m.end(), mat.begin());
+             if (!ssdo::mat4_inverse(mat, inv))
+                 return std::string("--camera-matrix is singular");
+             o.read.use_camera_pose = true;
+             o.read.camera_pose = mat;
+             return std::string();
+         }},
         {"--size", "WxH", "640x480", "image size (scene)",
          [](Options& o, const std::string& v) {
              auto x = v.find('x');
@@ -291,6 +360,14 @@ bool parse_options(int argc, char** argv, Options& opt, std::string& error)
             error = "no output file: give -o OUT.exr";
             return false;
         }
+    }
+    if (opt.read.fallback_hfov > 0 && opt.read.fallback_ortho_width > 0) {
+        error = "give either --fov or --ortho-width, not both";
+        return false;
+    }
+    if (opt.read.use_camera_pose && !(opt.read.fallback_hfov > 0 || opt.read.fallback_ortho_width > 0)) {
+        error = "--camera-matrix needs the intrinsics too: add --fov DEG or --ortho-width W";
+        return false;
     }
     if (auto st = opt.settings.validate(); !st) {
         error = st.message();

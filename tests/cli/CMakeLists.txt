@@ -4,7 +4,10 @@ set(SSDO_CLI_CASES
   help_lists_every_option usage_errors_exit_2 scene_writes_aovs run_writes_layers
   missing_channel_names_it unreadable_file_says_why open_plane_ao_is_one deterministic_across_threads
   refuses_overwriting_input no_clobber sequence_corrupt_middle_frame sequence_patterns
-  killed_run_resumes_with_skip_existing)
+  killed_run_resumes_with_skip_existing
+  inspect_cycles_fixture help_lists_camera_and_aov_options aov_and_camera_usage_errors_exit_2
+  vray_and_depth_only_match_the_generic_ssao
+  bad_files_fail_cleanly bad_frame_in_sequence_others_written)
 foreach(case ${SSDO_CLI_CASES})
   add_test(NAME cli.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.sh ${case} $<TARGET_FILE:ssdo_cli>)

@@ -193,5 +193,167 @@ killed_run_resumes_with_skip_existing() {
   for f in 1 2 3 4; do [ -s "$T/o.000$f.exr" ] || fail "frame $f missing after resume"; done
 }
 
+inspect_cycles_fixture() {
+  # The real Blender 3.4 render: no flags, the preset and a fitted camera.
+  out=$("$SSDO" inspect "$(dirname "$0")/../data/spheres.exr") || fail "inspect exit $?: $out"
+  grep -q "^preset: cycles (confidence: high)" <<<"$out" || fail "no cycles preset: $out"
+  grep -q "reprojection error: mean" <<<"$out" || fail "no reprojection error: $out"
+  grep -q "^camera: fit: pinhole" <<<"$out" || fail "camera not fitted: $out"
+  grep -q "^sky: .*ViewLayer.Depth.Z = 1e+10" <<<"$out" || fail "no sky line: $out"
+  grep -q "^data window: 320x240 at (0, 0)" <<<"$out" || fail "no data window: $out"
+  grep -q "^effects supported: ao, direct, indirect, beauty" <<<"$out" || fail "no effects: $out"
+  grep -q "normal .*\[world; signed" <<<"$out" || fail "normal encoding not shown: $out"
+}
+
+help_lists_camera_and_aov_options() {
+  out=$("$SSDO" --help) || fail "--help exit $?"
+  for o in --preset --aov --fov --camera-matrix --ortho-width unit01 "ramp=D0,D1" camera_lh; do
+    grep -q -- "$o" <<<"$out" || fail "--help does not mention $o"
+  done
+  grep -q "looking down -z" <<<"$out" || fail "--help does not state the --camera-matrix convention"
+}
+
+aov_and_camera_usage_errors_exit_2() {
+  small_scene
+  for args in "--aov bogus=X" "--aov normal=N.X,N.Y" "--aov normal=N:planar" "--aov depth=Z:ramp=3" \
+              "--fov 0" "--fov 200" "--ortho-width -1" "--camera-matrix 1,2,3" \
+              "--camera-matrix 1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1" "--fov 40 --ortho-width 3"; do
+    # shellcheck disable=SC2086
+    err=$("$SSDO" inspect "$T/aovs.exr" $args 2>&1); rc=$?
+    [ $rc -eq 2 ] || fail "'$args' should exit 2, got $rc ($err)"
+  done
+  err=$("$SSDO" inspect "$T/aovs.exr" --aov normal=N:planar 2>&1)
+  grep -q "unknown qualifier 'planar'" <<<"$err" || fail "bad qualifier not explained: $err"
+  err=$("$SSDO" inspect "$T/aovs.exr" --camera-matrix 1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1 2>&1)
+  grep -q "needs the intrinsics" <<<"$err" || fail "--camera-matrix without --fov not explained: $err"
+}
+
+vray_and_depth_only_match_the_generic_ssao() {
+  # One scene rewritten as V-Ray writes it (camera-space VRayNormals, VRayZDepth ramp, no
+  # camera) and as a depth-only file with world normals: with the camera flags both give
+  # the generic layout's SSAO.
+  small_scene spheres 96x72
+  $PY - "$T/aovs.exr" "$T/vray.exr" "$T/depth.exr" "$T/cam.txt" <<'PYEOF' || fail "could not write fixtures"
+import sys, math, OpenImageIO as oiio, numpy as np
+src, vray, depth, camtxt = sys.argv[1:]
+inp = oiio.ImageInput.open(src); spec = inp.spec(); names = list(spec.channelnames)
+px = inp.read_image("float"); W, H = spec.width, spec.height
+ch = lambda n: px[..., names.index(n)]
+w2c = np.array(spec.getattribute("worldToCamera"), float).reshape(4, 4)   # row vectors, +z forward
+w2ndc = np.array(spec.getattribute("worldToNDC"), float).reshape(4, 4)
+S = np.diag([1.0, 1.0, -1.0, 1.0])
+Wm = S @ w2c.T                                  # ssdo world_to_camera (column vectors, -z forward)
+proj = w2ndc.T @ np.linalg.inv(Wm)
+fx = proj[0, 0] * W
+open(camtxt, "w").write("%.17g\n%s\n" % (2 * math.degrees(math.atan(0.5 * W / fx)), ",".join("%.17g" % v for v in Wm.flatten())))
+N = np.stack([ch("N.X"), ch("N.Y"), ch("N.Z")], -1)
+Ncam = N @ Wm[:3, :3].T
+A = ch("A"); Z = ch("Z")
+fg = A > 0
+ramp = np.where(fg, np.clip(Z / 100.0, 0, 1), 1.0).astype(np.float32)
+def write(path, chans):
+    s = oiio.ImageSpec(W, H, len(chans), "float"); s.channelnames = tuple(n for n, _ in chans)
+    o = oiio.ImageOutput.create(path); o.open(path, s)
+    o.write_image(np.stack([v for _, v in chans], -1).astype(np.float32)); o.close()
+write(vray, [("A", A), ("VRayNormals.R", Ncam[..., 0]), ("VRayNormals.G", Ncam[..., 1]), ("VRayNormals.B", Ncam[..., 2]), ("VRayZDepth.R", ramp)])
+write(depth, [("N.X", N[..., 0]), ("N.Y", N[..., 1]), ("N.Z", N[..., 2]), ("Z", np.where(fg, Z, np.inf)), ("A", A)])
+PYEOF
+  fov=$(sed -n 1p "$T/cam.txt"); mat=$(sed -n 2p "$T/cam.txt")
+  # Without its range the ramp is refused, and inspect says why (exit 1, report printed).
+  out=$("$SSDO" inspect "$T/vray.exr" --fov "$fov" 2>&1); rc=$?
+  [ $rc -eq 1 ] || fail "VRayZDepth without a range should fail, got $rc: $out"
+  grep -q "^preset: vray" <<<"$out" || fail "inspect printed no preset on failure: $out"
+  grep -q "ramp=D0,D1" <<<"$out" || fail "the refusal does not say how to give the range: $out"
+  out=$("$SSDO" inspect "$T/vray.exr" --fov "$fov" --aov depth=VRayZDepth:ramp=0,100) || fail "vray inspect: $out"
+  grep -q "ramp (depth = 0 + value x 100)" <<<"$out" || fail "ramp not reported: $out"
+  # World-space normals and only a depth: the pose is needed.
+  err=$("$SSDO" inspect "$T/depth.exr" --fov "$fov" 2>&1); rc=$?
+  [ $rc -eq 1 ] || fail "depth-only without a pose should fail, got $rc"
+  grep -q "pose is unknown" <<<"$err" || fail "no pose explanation: $err"
+  "$SSDO" "$T/aovs.exr" -o "$T/ref.exr" --effects ao -q || fail "generic run"
+  "$SSDO" "$T/vray.exr" -o "$T/v.exr" --effects ao -q --fov "$fov" --aov depth=VRayZDepth:ramp=0,100 || fail "vray run"
+  "$SSDO" "$T/depth.exr" -o "$T/d.exr" --effects ao -q --fov "$fov" --camera-matrix "$mat" || fail "depth-only run"
+  $PY - "$T/ref.exr" "$T/v.exr" "$T/d.exr" <<'PYEOF' || fail "SSAO differs from the generic layout"
+import sys, OpenImageIO as oiio, numpy as np
+def ao(p):
+    i = oiio.ImageInput.open(p); n = list(i.spec().channelnames)
+    return i.read_image("float")[..., n.index("SSAO.Y")]
+ref = ao(sys.argv[1])
+for p in sys.argv[2:]:
+    d = np.abs(ao(p) - ref).max()
+    assert d <= 1e-3, (p, d)
+PYEOF
+}
+
+# ---- bad files (tests/hardcases has the library-level cases) ----------------------------
+# Each damaged file: exit 1, "ssdo: error: FILE: <what>" on stderr, no output, no crash.
+expect_clean_failure() {  # FILE LABEL
+  local f=$1 label=$2 err rc
+  err=$("$SSDO" "$f" -o "$T/out.exr" -q 2>&1); rc=$?
+  [ $rc -eq 1 ] || fail "$label: expected exit 1, got $rc: $err"
+  grep -qF "ssdo: error: $f: " <<<"$err" || fail "$label: no 'ssdo: error: $f: ...' line: $err"
+  [ -e "$T/out.exr" ] && fail "$label: output written for a bad file"
+  true
+}
+
+bad_files_fail_cleanly() {
+  small_scene spheres 16x12
+  size=$(stat -c %s "$T/aovs.exr")
+  for cut in 0 7 100 400 $((size / 2)) $((size - 1)); do
+    head -c "$cut" "$T/aovs.exr" > "$T/cut_$cut.exr"
+    expect_clean_failure "$T/cut_$cut.exr" "truncated at $cut of $size"
+  done
+  $PY - "$T/aovs.exr" "$T" <<'PYEOF' || fail "could not patch the fixtures"
+import struct, sys
+src, out = sys.argv[1], sys.argv[2]
+b = bytearray(open(src, "rb").read())
+k = b.index(b"dataWindow\0box2i\0") + len(b"dataWindow\0box2i\0") + 4
+liar = bytearray(b); liar[k:k + 16] = struct.pack("<4i", 0, 0, 999999, 999999)
+open(out + "/liar.exr", "wb").write(liar)
+inverted = bytearray(b); inverted[k:k + 16] = struct.pack("<4i", 15, 11, 0, 0)
+open(out + "/inverted.exr", "wb").write(inverted)
+magic = bytearray(b); magic[1] ^= 0x10
+open(out + "/magic.exr", "wb").write(magic)
+# A header OpenEXR accepts (zip, a full offset table) declaring 1e6 x 1e6, no pixels.
+def attr(name, typ, val):
+    return name + b"\0" + typ + b"\0" + struct.pack("<i", len(val)) + val
+ch = b"".join(n + b"\0" + struct.pack("<i4x2i", 2, 1, 1) for n in (b"N.X", b"N.Y", b"N.Z", b"P.X", b"P.Y", b"P.Z")) + b"\0"
+box = struct.pack("<4i", 0, 0, 999999, 999999)
+hdr = struct.pack("<2i", 20000630, 2) + attr(b"channels", b"chlist", ch) + attr(b"compression", b"compression", b"\3") \
+    + attr(b"dataWindow", b"box2i", box) + attr(b"displayWindow", b"box2i", box) + attr(b"lineOrder", b"lineOrder", b"\0") \
+    + attr(b"pixelAspectRatio", b"float", struct.pack("<f", 1)) + attr(b"screenWindowCenter", b"v2f", struct.pack("<2f", 0, 0)) \
+    + attr(b"screenWindowWidth", b"float", struct.pack("<f", 1)) + b"\0"
+chunks = (1000000 + 15) // 16
+end = len(hdr) + 8 * chunks
+open(out + "/huge.exr", "wb").write(hdr + struct.pack("<Q", end) * chunks)
+PYEOF
+  expect_clean_failure "$T/liar.exr" "dataWindow 1e6 x 1e6 patched into a 16x12 file"
+  expect_clean_failure "$T/huge.exr" "a consistent 1e6 x 1e6 header"
+  err=$("$SSDO" "$T/huge.exr" -o "$T/out.exr" 2>&1)
+  grep -qi "limit" <<<"$err" || fail "the 1e6 x 1e6 header's error does not name the limit: $err"
+  expect_clean_failure "$T/inverted.exr" "inverted dataWindow"
+  expect_clean_failure "$T/magic.exr" "bit-flipped magic"
+  : > "$T/empty.exr"
+  expect_clean_failure "$T/empty.exr" "empty file"
+}
+
+bad_frame_in_sequence_others_written() {
+  # A lying header in the middle of a sequence fails alone; the others are written.
+  for f in 1 2 3; do "$SSDO" scene cornell --size 24x18 -o "$T/s.000$f.exr" -q || fail "scene"; done
+  $PY - "$T/s.0002.exr" <<'PYEOF' || fail "could not patch frame 2"
+import struct, sys
+b = bytearray(open(sys.argv[1], "rb").read())
+k = b.index(b"dataWindow\0box2i\0") + len(b"dataWindow\0box2i\0") + 4
+b[k:k + 16] = struct.pack("<4i", 0, 0, 999999, 999999)
+open(sys.argv[1], "wb").write(b)
+PYEOF
+  err=$("$SSDO" "$T/s.#.exr" -o "$T/o.#.exr" --frames 1-3 2>&1); rc=$?
+  [ $rc -eq 1 ] || fail "expected exit 1, got $rc: $err"
+  grep -qF "ssdo: error: $T/s.0002.exr: " <<<"$err" || fail "frame 2 not named: $err"
+  [ -s "$T/o.0001.exr" ] && [ -s "$T/o.0003.exr" ] || fail "good frames not written: $(ls "$T")"
+  [ -e "$T/o.0002.exr" ] && fail "the lying frame produced an output"
+  true
+}
+
 "$case_name"
 echo "PASS: $case_name"

@@ -52,11 +52,15 @@ inline float wrap_add(float a, float b)
     return s >= 1.0f ? s - 1.0f : s;
 }
 
-/// Orthonormal basis (t, b, n) around unit n, without branches on a threshold
-/// (Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 2017).
+/// Orthonormal basis (t, b, n) around unit n (Duff et al., "Building an Orthonormal
+/// Basis, Revisited", JCGT 2017). The paper switches on the sign of n.z, which makes the
+/// frame — and so the sample pattern — jump where n.z crosses 0; in camera space that is
+/// every wall seen edge-on, so a tiny change of camera flipped whole walls' patterns.
+/// The formula is only singular at n.z = −1 for sign +1, and a normal facing the camera
+/// has n.z > −0.5 in any sane field of view, so the switch moves there.
 inline void orthonormal_basis(const glm::vec3& n, glm::vec3& t, glm::vec3& b)
 {
-    float sign = std::copysign(1.0f, n.z);
+    float sign = n.z < -0.5f ? -1.0f : 1.0f;
     float a = -1.0f / (sign + n.z);
     float c = n.x * n.y * a;
     t = glm::vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdlib>
 #include <unordered_map>
 
 namespace ssdo {
@@ -35,12 +37,41 @@ const char* space_name(Space s)
 {
     switch (s) {
     case Space::World: return "world";
-    case Space::Camera: return "camera";
+    case Space::Camera: return "camera (-z forward)";
+    case Space::CameraLH: return "camera, left-handed (+z forward)";
     case Space::Planar: return "planar";
     case Space::Ray: return "ray distance";
+    case Space::InvZ: return "1/z";
     case Space::Radiance: return "radiance (albedo included)";
     case Space::AlbedoFree: return "albedo-free lighting (x albedo)";
     case Space::Value: return "value";
+    }
+    return "?";
+}
+
+const char* space_keyword(Space s)
+{
+    switch (s) {
+    case Space::World: return "world";
+    case Space::Camera: return "camera";
+    case Space::CameraLH: return "camera_lh";
+    case Space::Planar: return "planar";
+    case Space::Ray: return "ray";
+    case Space::InvZ: return "invz";
+    case Space::Radiance: return "radiance";
+    case Space::AlbedoFree: return "lighting";
+    case Space::Value: return "";
+    }
+    return "";
+}
+
+const char* encoding_keyword(Encoding e)
+{
+    switch (e) {
+    case Encoding::Raw: return "raw";
+    case Encoding::Unit01: return "unit01";
+    case Encoding::Negated: return "neg";
+    case Encoding::Ramp: return "ramp";
     }
     return "?";
 }
@@ -62,6 +93,21 @@ std::vector<Pattern> vec3(std::initializer_list<const char*> passes, bool rgb_fi
     return out;
 }
 
+// A one-channel AOV: the bare name first ("Z"), then the name as a layer with the usual
+// single-component names ("VRayZDepth.Z", ".R", ".Y", ".V").
+std::vector<Pattern> scalar(std::initializer_list<const char*> names)
+{
+    std::vector<Pattern> out;
+    for (const char* n : names)
+        out.push_back({"", {n}});
+    for (const char* n : names)
+        for (const char* c : {"Z", "R", "Y", "V"})
+            out.push_back({n, {c}});
+    return out;
+}
+
+// The table. Every entry says what the renderer's documentation says about names, spaces,
+// encodings and sky values; docs/conventions.md carries the same table for users.
 std::vector<Preset> build_presets()
 {
     std::vector<Preset> v;
@@ -70,42 +116,171 @@ std::vector<Preset> build_presets()
         "generic",
         "generic (P/N/Z)",
         {
-            {Role::Position, vec3({"P", "position", "Pworld"}), false, Space::World, false,
+            {Role::Position, vec3({"P", "position", "Pworld"}), false, Space::World, Encoding::Raw,
              "world-space position"},
-            {Role::Normal, vec3({"N", "normal", "Nworld"}), false, Space::World, false, "world-space normal"},
+            {Role::Normal, vec3({"N", "normal", "Nworld"}), false, Space::World, Encoding::Raw, "world-space normal"},
             {Role::Depth,
              {{"", {"Z"}}, {"depth", {"Z"}}, {"Z", {"Z"}}, {"", {"depth"}}, {"depth", {"V"}}},
              false,
              Space::Planar,
-             false,
+             Encoding::Raw,
              "planar camera depth"},
-            {Role::Albedo, vec3({"albedo", "diffuse_albedo"}, true), false, Space::Value, false, "diffuse albedo"},
-            {Role::Direct, vec3({"direct", "diffuse_direct"}, true), false, Space::Radiance, false,
+            {Role::Albedo, vec3({"albedo"}, true), false, Space::Value, Encoding::Raw, "diffuse albedo"},
+            {Role::Direct, vec3({"direct"}, true), false, Space::Radiance, Encoding::Raw,
              "direct diffuse radiance, albedo included"},
-            {Role::Alpha, {{"", {"A"}}, {"", {"alpha"}}}, false, Space::Value, false, "coverage"},
+            {Role::Alpha, {{"", {"A"}}, {"", {"alpha"}}}, false, Space::Value, Encoding::Raw, "coverage"},
         },
         {"ssdo:scene"},
+        {"ssdo"},
+        "Z = inf (or 0, >= 1e10, NaN), P = N = 0, A = 0",
+        "worldToCamera + worldToNDC header attributes; else fitted from P",
     });
     // Blender Cycles multi-layer EXR: "<ViewLayer>.<Pass>.<comp>". Checked on Blender 3.4
     // (tests/data/spheres.exr): Position/Normal world space, Depth planar with 1e10 sky,
     // DiffDir is lighting without albedo (Cycles composites DiffCol × (DiffDir + DiffInd)).
+    // Newer Blender versions write the passes under their UI names ("Diffuse Color").
     v.push_back(Preset{
         "cycles",
         "Blender Cycles",
         {
-            {Role::Position, {{"Position", kXYZ}, {"Position", kRGB}}, true, Space::World, false,
+            {Role::Position, {{"Position", kXYZ}, {"Position", kRGB}}, true, Space::World, Encoding::Raw,
              "Cycles Position pass (world space)"},
-            {Role::Normal, {{"Normal", kXYZ}, {"Normal", kRGB}}, true, Space::World, false,
+            {Role::Normal, {{"Normal", kXYZ}, {"Normal", kRGB}}, true, Space::World, Encoding::Raw,
              "Cycles Normal pass (world space)"},
-            {Role::Depth, {{"Depth", {"Z"}}, {"Depth", {"V"}}, {"Z", {"Z"}}}, true, Space::Planar, false,
+            {Role::Depth, {{"Depth", {"Z"}}, {"Depth", {"V"}}, {"Z", {"Z"}}}, true, Space::Planar, Encoding::Raw,
              "Cycles Depth pass (planar camera depth, sky 1e10)"},
-            {Role::Albedo, {{"DiffCol", kRGB}, {"Diffuse Color", kRGB}}, true, Space::Value, false,
+            {Role::Albedo, {{"DiffCol", kRGB}, {"Diffuse Color", kRGB}}, true, Space::Value, Encoding::Raw,
              "Cycles Diffuse Color pass"},
-            {Role::Direct, {{"DiffDir", kRGB}, {"Diffuse Direct", kRGB}}, true, Space::AlbedoFree, false,
-             "Cycles Diffuse Direct pass (albedo-free; direct radiance = DiffCol x DiffDir)"},
-            {Role::Alpha, {{"Combined", {"A"}}}, true, Space::Value, false, "alpha of the Combined pass"},
+            {Role::Direct, {{"DiffDir", kRGB}, {"Diffuse Direct", kRGB}}, true, Space::AlbedoFree, Encoding::Raw,
+             "Cycles Diffuse Direct pass (albedo-free; direct radiance = Diffuse Color x Diffuse Direct)"},
+            {Role::Alpha, {{"Combined", {"A"}}}, true, Space::Value, Encoding::Raw, "alpha of the Combined pass"},
         },
         {"BlenderMultiChannel", "cycles."},
+        {"Blender"},
+        "Depth = 1e10, Position = Normal = 0 (Combined.A may still be 1 under a film-transparent-off sky)",
+        "none in the header (Blender writes no camera matrices): fitted from Position",
+    });
+    // Arnold (driver_exr): built-in AOVs P (world position), N (normal, world), Z (depth),
+    // A; LPE AOVs diffuse_albedo (C<RD>A) and diffuse_direct (C<RD>L, albedo included).
+    // The background's Z is AI_BIG (1e12), P and N are 0.
+    v.push_back(Preset{
+        "arnold",
+        "Arnold",
+        {
+            {Role::Position, vec3({"P"}), false, Space::World, Encoding::Raw, "Arnold P (world-space position)"},
+            {Role::Normal, vec3({"N"}), false, Space::World, Encoding::Raw, "Arnold N (world-space normal)"},
+            {Role::Depth, scalar({"Z"}), false, Space::Planar, Encoding::Raw, "Arnold Z (camera depth, sky 1e12)"},
+            {Role::Albedo, vec3({"diffuse_albedo"}, true), false, Space::Value, Encoding::Raw,
+             "Arnold diffuse_albedo (LPE C<RD>A)"},
+            {Role::Albedo, vec3({"albedo"}, true), false, Space::Value, Encoding::Raw,
+             "Arnold albedo (C[DSV]A: includes specular reflectivity; diffuse_albedo is closer)"},
+            {Role::Direct, vec3({"diffuse_direct"}, true), false, Space::Radiance, Encoding::Raw,
+             "Arnold diffuse_direct (LPE C<RD>L, albedo included)"},
+            {Role::Alpha, {{"", {"A"}}}, false, Space::Value, Encoding::Raw, "Arnold A"},
+        },
+        {"arnold/"},
+        {"Arnold", "MtoA", "HtoA", "KtoA", "C4DtoA"},
+        "Z = 1e12 (AI_BIG), P = N = 0, A = 0",
+        "fitted from P (Arnold writes worldToCamera and worldToScreen, not worldToNDC)",
+    });
+    // RenderMan: the built-in P and Nn are in RenderMan's camera space, which is
+    // left-handed (+x right, +y up, +z forward); z is the camera-space depth. The
+    // world-space __Pworld / __Nworld integrator AOVs are taken when P / Nn are absent.
+    v.push_back(Preset{
+        "renderman",
+        "Pixar RenderMan",
+        {
+            {Role::Position, vec3({"P"}), false, Space::CameraLH, Encoding::Raw,
+             "RenderMan P (camera space, left-handed: +z forward)"},
+            {Role::Position, vec3({"__Pworld"}, true), false, Space::World, Encoding::Raw,
+             "RenderMan __Pworld (world-space position)"},
+            {Role::Normal, vec3({"Nn", "N"}), false, Space::CameraLH, Encoding::Raw,
+             "RenderMan Nn (camera space, left-handed: +z forward)"},
+            {Role::Normal, vec3({"__Nworld"}, true), false, Space::World, Encoding::Raw,
+             "RenderMan __Nworld (world-space normal)"},
+            {Role::Depth, scalar({"z"}), false, Space::Planar, Encoding::Raw, "RenderMan z (camera-space depth)"},
+            {Role::Albedo, vec3({"albedo"}, true), false, Space::Value, Encoding::Raw, "RenderMan albedo"},
+            {Role::Direct, vec3({"directDiffuse"}, true), false, Space::Radiance, Encoding::Raw,
+             "RenderMan directDiffuse (LPE C<RD>[<L.>O], albedo included)"},
+            {Role::Alpha, {{"", {"A"}}, {"", {"a"}}}, false, Space::Value, Encoding::Raw, "RenderMan alpha"},
+        },
+        {"PixarRenderMan", "renderman:"},
+        {"RenderMan", "PRMan"},
+        "z = inf or >= 1e10 where nothing is hit, P = Nn = 0, A = 0",
+        "worldToCamera + worldToNDC header attributes",
+    });
+    // V-Ray render elements. VRayNormals are camera-space normals (+z towards the viewer):
+    // -1..1 in a multichannel EXR, 0..1 when saved as a separate image. VRayZDepth is a
+    // 0..1 ramp between "Depth black" and "Depth white" (no sky value): its distances are
+    // not in the file, so it is only used with --aov depth=...:ramp=BLACK,WHITE. A raw
+    // "Z" channel (the unclamped z-depth) is taken first.
+    v.push_back(Preset{
+        "vray",
+        "Chaos V-Ray",
+        {
+            {Role::Normal, vec3({"VRayNormals"}), false, Space::Camera, Encoding::Raw,
+             "VRayNormals (camera space, +z towards the viewer)"},
+            {Role::Normal, vec3({"VRayBumpNormals"}), false, Space::Camera, Encoding::Raw,
+             "VRayBumpNormals (camera space, with bump)"},
+            {Role::Depth, {{"", {"Z"}}}, false, Space::Planar, Encoding::Raw, "V-Ray raw Z depth"},
+            {Role::Depth, scalar({"VRayZDepth"}), false, Space::Planar, Encoding::Ramp,
+             "VRayZDepth (normalised 0..1 between Depth black and Depth white)"},
+            {Role::Albedo, vec3({"VRayDiffuseFilter"}, true), false, Space::Value, Encoding::Raw,
+             "VRayDiffuseFilter (diffuse surface colour)"},
+            {Role::Direct, vec3({"VRayLighting"}, true), false, Space::Radiance, Encoding::Raw,
+             "VRayLighting (diffuse direct lighting, albedo included)"},
+            {Role::Direct, vec3({"VRayRawLighting"}, true), false, Space::AlbedoFree, Encoding::Raw,
+             "VRayRawLighting (direct lighting without the diffuse filter)"},
+            {Role::Alpha, {{"", {"A"}}, {"VRayAlpha", {"R"}}, {"VRayAlpha", {"Y"}}}, false, Space::Value,
+             Encoding::Raw, "V-Ray alpha"},
+        },
+        {"vrayInfo/"},
+        {"V-Ray", "VRay"},
+        "VRayZDepth: 1 (white) past Depth white, 0 with Force infinity black; normals 0, A = 0",
+        "none documented: give --fov (camera-space normals need no pose) or --camera-matrix",
+    });
+    // Houdini Karma (and Mantra's image planes of the same names). USD cameras look down
+    // −z, so Pz — the camera-space z of the hit — is negative in front of the camera
+    // (Mantra's is positive; the reader notices which from the values).
+    v.push_back(Preset{
+        "karma",
+        "Houdini Karma / Mantra",
+        {
+            {Role::Position, vec3({"P"}), false, Space::World, Encoding::Raw, "Karma P (world-space position)"},
+            {Role::Normal, vec3({"N"}), false, Space::World, Encoding::Raw, "Karma N (world-space normal)"},
+            {Role::Depth, scalar({"Pz"}), false, Space::Planar, Encoding::Negated,
+             "Karma Pz (camera-space z, negative in front of a -z camera)"},
+            {Role::Albedo, vec3({"albedo"}, true), false, Space::Value, Encoding::Raw, "Karma albedo"},
+            {Role::Direct, vec3({"directdiffuse", "direct_diffuse"}, true), false, Space::Radiance, Encoding::Raw,
+             "Karma directdiffuse (albedo included)"},
+            {Role::Alpha, {{"", {"A"}}, {"C", {"A"}}}, false, Space::Value, Encoding::Raw, "Karma alpha"},
+        },
+        {"houdini:", "karma:"},
+        {"Karma", "Houdini", "Mantra"},
+        "Pz = 0 (or +-inf) where nothing is hit, P = N = 0, A = 0",
+        "worldToCamera + worldToNDC header attributes when written; else fitted from P",
+    });
+    // Redshift: P (world position), N (world normal), Z (depth), DiffuseFilter (the
+    // diffuse colour), DiffuseLighting (albedo included) and DiffuseLightingRaw (without).
+    v.push_back(Preset{
+        "redshift",
+        "Maxon Redshift",
+        {
+            {Role::Position, vec3({"P"}), false, Space::World, Encoding::Raw, "Redshift P (world-space position)"},
+            {Role::Normal, vec3({"N"}), false, Space::World, Encoding::Raw, "Redshift N (world-space normal)"},
+            {Role::Depth, scalar({"Z"}), false, Space::Planar, Encoding::Raw, "Redshift Z (camera depth)"},
+            {Role::Albedo, vec3({"DiffuseFilter"}, true), false, Space::Value, Encoding::Raw,
+             "Redshift DiffuseFilter (diffuse colour)"},
+            {Role::Direct, vec3({"DiffuseLighting"}, true), false, Space::Radiance, Encoding::Raw,
+             "Redshift DiffuseLighting (albedo included; contains GI too when not split)"},
+            {Role::Direct, vec3({"DiffuseLightingRaw"}, true), false, Space::AlbedoFree, Encoding::Raw,
+             "Redshift DiffuseLightingRaw (albedo-free)"},
+            {Role::Alpha, {{"", {"A"}}}, false, Space::Value, Encoding::Raw, "Redshift alpha"},
+        },
+        {"redshift/", "rs/"},
+        {"Redshift"},
+        "Z = 0 or very large where nothing is hit, P = N = 0, A = 0",
+        "fitted from P (worldToCamera + worldToNDC used when present)",
     });
     return v;
 }
@@ -131,11 +306,16 @@ struct PartIndex {
             folded.emplace(lower(p.channels[size_t(i)]), i);
         }
     }
-    int find(const std::string& name) const
+    int find(const std::string& name, bool* exact_hit = nullptr) const
     {
         auto it = exact.find(name);
-        if (it != exact.end())
+        if (it != exact.end()) {
+            if (exact_hit)
+                *exact_hit = true;
             return it->second;
+        }
+        if (exact_hit)
+            *exact_hit = false;
         auto jt = folded.find(lower(name));
         return jt == folded.end() ? -1 : jt->second;
     }
@@ -143,47 +323,69 @@ struct PartIndex {
 
 // Tries one pattern on one part. With layer prefixes, every prefix under which the whole
 // pattern exists is a candidate; the first (in channel order) is used and the others are
-// returned so the report can say they were ignored.
+// returned so the report can say they were ignored. A part named like the pass with bare
+// component channels (one AOV per part) matches as well.
 bool match_pattern(const PartInfo& part, const PartIndex& idx, const Pattern& pat, bool layer_prefix,
-                   std::vector<int>& channels, std::vector<std::string>& others)
+                   std::vector<int>& channels, std::vector<std::string>& others, bool& exact)
 {
-    auto try_prefix = [&](const std::string& prefix, std::vector<int>& out) {
+    auto try_prefix = [&](const std::string& prefix, const std::string& pass, std::vector<int>& out, bool& ex) {
         out.clear();
+        ex = true;
         for (const std::string& c : pat.components) {
-            int i = idx.find(channel_name(prefix, pat.pass, c));
+            bool e = false;
+            int i = idx.find(channel_name(prefix, pass, c), &e);
             if (i < 0)
                 return false;
+            ex = ex && e;
             out.push_back(i);
         }
         return true;
     };
-    if (!layer_prefix)
-        return try_prefix("", channels);
-    const std::string suffix = lower(channel_name("", pat.pass, pat.components.front()));
-    bool found = false;
-    std::vector<std::string> seen;
-    for (const std::string& ch : part.channels) {
-        const std::string l = lower(ch);
-        if (l.size() < suffix.size() || l.compare(l.size() - suffix.size(), suffix.size(), suffix) != 0)
-            continue;
-        const size_t plen = l.size() - suffix.size();
-        if (plen > 0 && l[plen - 1] != '.')
-            continue;  // "MyDepth.Z" is not "Depth.Z" under a layer
-        const std::string prefix = ch.substr(0, plen);
-        if (std::find(seen.begin(), seen.end(), prefix) != seen.end())
-            continue;
-        seen.push_back(prefix);
-        std::vector<int> tmp;
-        if (!try_prefix(prefix, tmp))
-            continue;
-        if (!found) {
-            channels = tmp;
-            found = true;
-        } else {
-            others.push_back(prefix.empty() ? std::string("(no layer)") : prefix.substr(0, prefix.size() - 1));
+    if (!layer_prefix) {
+        if (try_prefix("", pat.pass, channels, exact))
+            return true;
+    } else {
+        const std::string suffix = lower(channel_name("", pat.pass, pat.components.front()));
+        bool found = false;
+        std::vector<std::string> seen;
+        for (const std::string& ch : part.channels) {
+            const std::string l = lower(ch);
+            if (l.size() < suffix.size() || l.compare(l.size() - suffix.size(), suffix.size(), suffix) != 0)
+                continue;
+            const size_t plen = l.size() - suffix.size();
+            if (plen > 0 && l[plen - 1] != '.')
+                continue;  // "MyDepth.Z" is not "Depth.Z" under a layer
+            const std::string prefix = ch.substr(0, plen);
+            if (std::find(seen.begin(), seen.end(), prefix) != seen.end())
+                continue;
+            seen.push_back(prefix);
+            std::vector<int> tmp;
+            bool ex = false;
+            if (!try_prefix(prefix, pat.pass, tmp, ex))
+                continue;
+            if (!found) {
+                channels = tmp;
+                exact = ex;
+                found = true;
+            } else {
+                others.push_back(prefix.empty() ? std::string("(no layer)") : prefix.substr(0, prefix.size() - 1));
+            }
+        }
+        if (found)
+            return true;
+    }
+    // One AOV per part: part "N" with channels X, Y, Z (or "<layer>.N" under view layers).
+    if (!pat.pass.empty() && !part.name.empty()) {
+        const std::string pn = lower(part.name), pass = lower(pat.pass);
+        const bool named = pn == pass || (layer_prefix && pn.size() > pass.size() &&
+                                          pn.compare(pn.size() - pass.size(), pass.size(), pass) == 0 &&
+                                          pn[pn.size() - pass.size() - 1] == '.');
+        if (named && try_prefix("", "", channels, exact)) {
+            exact = exact && part.name.compare(part.name.size() - pat.pass.size(), pat.pass.size(), pat.pass) == 0;
+            return true;
         }
     }
-    return found;
+    return false;
 }
 
 void map_with_preset(Mapping& m, const std::vector<PartInfo>& parts, const Preset& preset)
@@ -193,10 +395,12 @@ void map_with_preset(Mapping& m, const std::vector<PartInfo>& parts, const Prese
     indices.reserve(parts.size());
     for (const PartInfo& p : parts)
         indices.emplace_back(p);
+    for (int r = 0; r < kRoleCount; ++r)
+        m.roles[r] = RoleMatch{}, m.roles[r].role = Role(r);
     for (const RoleSpec& spec : preset.roles) {
         RoleMatch& rm = m[spec.role];
-        rm = RoleMatch{};
-        rm.role = spec.role;
+        if (rm.found)
+            continue;  // an earlier spec of this role matched
         // Pattern priority over part order: a better-named AOV in a later part wins.
         for (const Pattern& pat : spec.patterns) {
             for (size_t pi = 0; pi < parts.size() && !rm.found; ++pi) {
@@ -204,7 +408,8 @@ void map_with_preset(Mapping& m, const std::vector<PartInfo>& parts, const Prese
                     continue;  // deep parts carry peel samples, not flat AOVs
                 std::vector<int> ch;
                 std::vector<std::string> others;
-                if (!match_pattern(parts[pi], indices[pi], pat, spec.layer_prefix, ch, others))
+                bool exact = false;
+                if (!match_pattern(parts[pi], indices[pi], pat, spec.layer_prefix, ch, others, exact))
                     continue;
                 rm.found = true;
                 rm.part = int(pi);
@@ -212,7 +417,8 @@ void map_with_preset(Mapping& m, const std::vector<PartInfo>& parts, const Prese
                 for (int c : ch)
                     rm.channel_names.push_back(parts[pi].channels[size_t(c)]);
                 rm.space = spec.space;
-                rm.unsigned_normal = spec.unsigned_normal;
+                rm.encoding = spec.encoding;
+                rm.exact_case = exact;
                 rm.note = spec.note;
                 if (!others.empty()) {
                     std::string o;
@@ -229,21 +435,63 @@ void map_with_preset(Mapping& m, const std::vector<PartInfo>& parts, const Prese
 
 bool has_signature(const std::vector<PartInfo>& parts, const Preset& preset, std::string& which)
 {
-    for (const PartInfo& p : parts)
+    for (const PartInfo& p : parts) {
         for (const std::string& a : p.attribute_names)
             for (const std::string& sig : preset.signature_attributes) {
-                bool hit = !sig.empty() && sig.back() == '.' ? a.compare(0, sig.size(), sig) == 0 : a == sig;
+                const bool prefix = !sig.empty() && (sig.back() == '.' || sig.back() == '/' || sig.back() == ':');
+                const bool hit = prefix ? a.compare(0, sig.size(), sig) == 0 : a == sig;
                 if (hit) {
-                    which = a;
+                    which = "header attribute '" + a + "'";
                     return true;
                 }
             }
+        for (const auto& kv : p.string_attributes) {
+            if (lower(kv.first) != "software")
+                continue;
+            const std::string val = lower(kv.second);
+            for (const std::string& sw : preset.software)
+                if (val.find(lower(sw)) != std::string::npos) {
+                    which = "Software = '" + kv.second + "'";
+                    return true;
+                }
+        }
+    }
     return false;
 }
 
 bool complete(const Mapping& m)
 {
     return m[Role::Normal].found && (m[Role::Position].found || m[Role::Depth].found);
+}
+
+int found_count(const Mapping& m)
+{
+    int n = 0;
+    for (const RoleMatch& r : m.roles)
+        n += r.found ? 1 : 0;
+    return n;
+}
+
+int exact_count(const Mapping& m)
+{
+    int n = 0;
+    for (const RoleMatch& r : m.roles)
+        n += (r.found && r.exact_case) ? 1 : 0;
+    return n;
+}
+
+// Two mappings read the file the same way: same channels with the same meaning.
+bool same_reading(const Mapping& a, const Mapping& b)
+{
+    for (int r = 0; r < kRoleCount; ++r) {
+        const RoleMatch &x = a.roles[r], &y = b.roles[r];
+        if (x.found != y.found)
+            return false;
+        if (x.found && (x.part != y.part || x.channel_index != y.channel_index || x.space != y.space ||
+                        x.encoding != y.encoding))
+            return false;
+    }
+    return true;
 }
 
 std::string found_summary(const Mapping& m)
@@ -259,91 +507,218 @@ std::string found_summary(const Mapping& m)
     return s.empty() ? std::string("nothing") : s;
 }
 
-// Applies one `--aov role=CH1,CH2,CH3[:qualifier]` override.
+std::vector<std::string> split(const std::string& s, char sep)
+{
+    std::vector<std::string> out;
+    size_t start = 0;
+    while (true) {
+        const size_t p = s.find(sep, start);
+        out.push_back(s.substr(start, p == std::string::npos ? std::string::npos : p - start));
+        if (p == std::string::npos)
+            break;
+        start = p + 1;
+    }
+    return out;
+}
+
+std::string trim(const std::string& s)
+{
+    size_t a = 0, b = s.size();
+    while (a < b && std::isspace(static_cast<unsigned char>(s[a])))
+        ++a;
+    while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1])))
+        --b;
+    return s.substr(a, b - a);
+}
+
+bool parse_double(const std::string& s, double& v)
+{
+    const std::string t = trim(s);
+    char* end = nullptr;
+    v = std::strtod(t.c_str(), &end);
+    return !t.empty() && end && *end == 0 && std::isfinite(v);
+}
+
+int components_of(Role r) { return (r == Role::Depth || r == Role::Alpha) ? 1 : 3; }
+
+// Finds the override's channels in one part: full names, or one layer name whose usual
+// components exist ("N" → N.X,N.Y,N.Z or N.R,N.G,N.B; "VRayZDepth" → VRayZDepth.Z/.R/.Y/.V).
+bool find_override_channels(const PartInfo& part, const PartIndex& idx, Role role,
+                            const std::vector<std::string>& names, std::vector<int>& out)
+{
+    out.clear();
+    const size_t want = size_t(components_of(role));
+    if (names.size() == want) {
+        for (const auto& n : names) {
+            const int i = idx.find(n);
+            if (i < 0)
+                break;
+            out.push_back(i);
+        }
+        if (out.size() == want)
+            return true;
+        out.clear();
+    }
+    if (names.size() != 1)
+        return false;
+    std::vector<std::vector<std::string>> sets;
+    if (want == 3)
+        sets = {kXYZ, kRGB};
+    else if (role == Role::Alpha)
+        sets = {{"A"}, {"R"}, {"Y"}};
+    else
+        sets = {{"Z"}, {"R"}, {"Y"}, {"V"}};
+    for (const auto& comps : sets) {
+        out.clear();
+        for (const auto& c : comps) {
+            const int i = idx.find(names[0] + "." + c);
+            if (i < 0)
+                break;
+            out.push_back(i);
+        }
+        if (out.size() == want)
+            return true;
+    }
+    out.clear();
+    return false;
+}
+
 Status apply_override(Mapping& m, const std::vector<PartInfo>& parts, const std::string& role_str,
                       const std::string& value)
 {
-    Role role;
-    if (!role_from_name(role_str, role))
-        return Status::Error("--aov " + role_str + "=" + value +
-                             ": unknown role (expected position, normal, depth, albedo, direct or alpha)");
-    std::string list = value;
-    std::string qual;
-    const size_t colon = value.rfind(':');
-    if (colon != std::string::npos) {
-        qual = value.substr(colon + 1);
-        list = value.substr(0, colon);
-    }
-    std::vector<std::string> names;
-    size_t start = 0;
-    while (start <= list.size()) {
-        size_t comma = list.find(',', start);
-        if (comma == std::string::npos)
-            comma = list.size();
-        std::string n = list.substr(start, comma - start);
-        if (!n.empty())
-            names.push_back(n);
-        start = comma + 1;
-    }
-    const size_t want = (role == Role::Depth || role == Role::Alpha) ? 1 : 3;
-    if (names.size() != want)
-        return Status::Error("--aov " + role_str + "=" + value + ": expected " + std::to_string(want) +
-                             " channel name(s), got " + std::to_string(names.size()));
-    RoleMatch rm;
-    rm.role = role;
-    switch (role) {
-    case Role::Position:
-    case Role::Normal: rm.space = Space::World; break;
-    case Role::Depth: rm.space = Space::Planar; break;
-    case Role::Direct: rm.space = Space::Radiance; break;
-    default: rm.space = Space::Value; break;
-    }
-    if (!qual.empty()) {
-        const bool geo = role == Role::Position || role == Role::Normal;
-        if (geo && qual == "world")
-            rm.space = Space::World;
-        else if (geo && qual == "camera")
-            rm.space = Space::Camera;
-        else if (role == Role::Depth && qual == "planar")
-            rm.space = Space::Planar;
-        else if (role == Role::Depth && qual == "ray")
-            rm.space = Space::Ray;
-        else if (role == Role::Direct && qual == "radiance")
-            rm.space = Space::Radiance;
-        else if (role == Role::Direct && qual == "lighting")
-            rm.space = Space::AlbedoFree;
-        else
-            return Status::Error("--aov " + role_str + "=" + value + ": unknown qualifier '" + qual + "' for role " +
-                                 role_str);
-    }
-    for (size_t pi = 0; pi < parts.size() && !rm.found; ++pi) {
-        if (parts[pi].deep)
-            continue;
-        PartIndex idx(parts[pi]);
-        std::vector<int> ch;
-        for (const auto& n : names) {
-            int i = idx.find(n);
-            if (i < 0)
-                break;
-            ch.push_back(i);
+    AovOverride o;
+    if (Status s = parse_override(role_str, value, o); !s)
+        return s;
+    const std::string what = "--aov " + role_str + "=" + value;
+    RoleMatch rm = m[o.role];
+    if (o.channels.empty()) {
+        // Qualifiers only: restate what the preset's channels mean.
+        if (!rm.found)
+            return Status::Error(what + ": no channels given and the preset found no " + role_str +
+                                 " AOV to qualify (channels present: " + list_channels(parts) + ")");
+    } else {
+        rm = RoleMatch{};
+        rm.role = o.role;
+        for (size_t pi = 0; pi < parts.size() && !rm.found; ++pi) {
+            if (parts[pi].deep)
+                continue;
+            PartIndex idx(parts[pi]);
+            std::vector<int> ch;
+            if (!find_override_channels(parts[pi], idx, o.role, o.channels, ch))
+                continue;
+            rm.found = true;
+            rm.part = int(pi);
+            rm.channel_index = ch;
+            rm.exact_case = true;
+            for (int c : ch)
+                rm.channel_names.push_back(parts[pi].channels[size_t(c)]);
         }
-        if (ch.size() != names.size())
-            continue;
-        rm.found = true;
-        rm.part = int(pi);
-        rm.channel_index = ch;
-        for (int c : ch)
-            rm.channel_names.push_back(parts[pi].channels[size_t(c)]);
+        if (!rm.found)
+            return Status::Error(what + ": channels not found in any one part (channels present: " +
+                                 list_channels(parts) + ")");
+        // Documented defaults when the meaning is not given.
+        switch (o.role) {
+        case Role::Position:
+        case Role::Normal: rm.space = Space::World; break;
+        case Role::Depth: rm.space = Space::Planar; break;
+        case Role::Direct: rm.space = Space::Radiance; break;
+        default: rm.space = Space::Value; break;
+        }
+        rm.encoding = Encoding::Raw;
+        rm.note = "given with --aov";
     }
-    if (!rm.found)
-        return Status::Error("--aov " + role_str + "=" + value + ": channels not found in any one part (channels present: " +
-                             list_channels(parts) + ")");
-    rm.note = "given with --aov";
-    m[role] = rm;
+    if (o.has_space) {
+        rm.space = o.space;
+        rm.space_explicit = true;
+    }
+    if (o.has_encoding) {
+        rm.encoding = o.encoding;
+        rm.encoding_explicit = true;
+        if (o.encoding == Encoding::Ramp) {
+            rm.ramp[0] = o.ramp[0], rm.ramp[1] = o.ramp[1];
+            rm.ramp_known = true;
+        }
+    }
+    if (o.channels.empty())
+        rm.note += rm.note.empty() ? "meaning given with --aov" : "; meaning given with --aov";
+    m[o.role] = rm;
     return Status::OK();
 }
 
 }  // namespace
+
+Status parse_override(const std::string& role_str, const std::string& value, AovOverride& out)
+{
+    out = AovOverride{};
+    const std::string what = "--aov " + role_str + "=" + value;
+    if (!role_from_name(role_str, out.role))
+        return Status::Error(what + ": unknown role '" + role_str +
+                             "' (expected position, normal, depth, albedo, direct or alpha)");
+    const Role role = out.role;
+    const std::vector<std::string> fields = split(value, ':');
+    for (const std::string& n : split(fields[0], ',')) {
+        const std::string t = trim(n);
+        if (!t.empty())
+            out.channels.push_back(t);
+    }
+    const size_t want = size_t(components_of(role));
+    if (!out.channels.empty() && out.channels.size() != want && out.channels.size() != 1)
+        return Status::Error(what + ": expected " + std::to_string(want) + " channel name(s) or one layer name, got " +
+                             std::to_string(out.channels.size()));
+    if (out.channels.empty() && fields.size() == 1)
+        return Status::Error(what + ": no channels and no qualifier");
+    for (size_t i = 1; i < fields.size(); ++i) {
+        const std::string q = lower(trim(fields[i]));
+        auto set_space = [&](Space s) {
+            if (out.has_space)
+                return false;
+            out.has_space = true, out.space = s;
+            return true;
+        };
+        auto set_enc = [&](Encoding e) {
+            if (out.has_encoding)
+                return false;
+            out.has_encoding = true, out.encoding = e;
+            return true;
+        };
+        bool ok = false, dup = false;
+        const bool geo = role == Role::Position || role == Role::Normal;
+        if (geo && (q == "world" || q == "camera" || q == "camera_lh")) {
+            ok = true, dup = !set_space(q == "world" ? Space::World : q == "camera" ? Space::Camera : Space::CameraLH);
+        } else if (role == Role::Normal && (q == "unit01" || q == "signed" || q == "raw")) {
+            ok = true, dup = !set_enc(q == "unit01" ? Encoding::Unit01 : Encoding::Raw);
+        } else if (role == Role::Depth && (q == "planar" || q == "ray" || q == "invz")) {
+            ok = true, dup = !set_space(q == "planar" ? Space::Planar : q == "ray" ? Space::Ray : Space::InvZ);
+        } else if (role == Role::Depth && (q == "raw" || q == "neg")) {
+            ok = true, dup = !set_enc(q == "raw" ? Encoding::Raw : Encoding::Negated);
+        } else if (role == Role::Depth && q.rfind("ramp=", 0) == 0) {
+            const std::vector<std::string> r = split(q.substr(5), ',');
+            double a = 0, b = 0;
+            if (r.size() != 2 || !parse_double(r[0], a) || !parse_double(r[1], b) || a == b || a < 0 || b < 0)
+                return Status::Error(what + ": ramp needs two different non-negative distances, ramp=D0,D1 "
+                                            "(the depth at value 0 and at value 1; V-Ray: Depth black, Depth white)");
+            ok = true, dup = !set_enc(Encoding::Ramp);
+            out.ramp[0] = a, out.ramp[1] = b;
+        } else if (role == Role::Direct && (q == "radiance" || q == "lighting")) {
+            ok = true, dup = !set_space(q == "radiance" ? Space::Radiance : Space::AlbedoFree);
+        }
+        if (dup)
+            return Status::Error(what + ": qualifier '" + q + "' contradicts an earlier one");
+        if (!ok) {
+            std::string expect;
+            switch (role) {
+            case Role::Position: expect = "world, camera or camera_lh"; break;
+            case Role::Normal: expect = "world, camera, camera_lh, signed or unit01"; break;
+            case Role::Depth: expect = "planar, ray, invz, raw, neg or ramp=D0,D1"; break;
+            case Role::Direct: expect = "radiance or lighting"; break;
+            default: expect = "none"; break;
+            }
+            return Status::Error(what + ": unknown qualifier '" + q + "' for role " + role_str + " (expected " +
+                                 expect + ")");
+        }
+    }
+    return Status::OK();
+}
 
 const std::vector<Preset>& presets()
 {
@@ -370,28 +745,51 @@ Status map_aovs(Mapping& dst, const std::vector<PartInfo>& parts, const std::str
     dst = Mapping{};
     if (preset_name.empty() || lower(preset_name) == "auto") {
         // Score every preset: a usable mapping (normal + position or depth) dominates, then
-        // the number of roles found, then the renderer's header signature.
-        int best_score = -1;
-        for (const Preset& p : presets()) {
-            Mapping m;
-            map_with_preset(m, parts, p);
-            std::string sig;
-            const bool signed_by = has_signature(parts, p, sig);
-            int found = 0;
-            for (const RoleMatch& r : m.roles)
-                found += r.found ? 1 : 0;
-            const int score = (complete(m) ? 1000 : 0) + found * 10 + (signed_by ? 5 : 0);
-            if (score <= best_score)
-                continue;
-            best_score = score;
-            m.confidence = complete(m) ? (signed_by ? "high" : "medium") : "low";
-            m.reason = "auto-detected: " + p.renderer + " channel names matched (" + found_summary(m) + ")";
-            if (signed_by)
-                m.reason += "; header attribute '" + sig + "' identifies " + p.renderer;
-            if (!complete(m))
-                m.reason += "; no preset finds both a normal and a position or depth AOV";
-            dst = m;
+        // the number of roles found, then the renderer's header signature, then how many
+        // roles are spelled exactly as the preset spells them ("z" is RenderMan's, "Z"
+        // everyone else's).
+        const auto& table = presets();
+        std::vector<Mapping> maps(table.size());
+        std::vector<int> score(table.size());
+        std::vector<std::string> sig(table.size());
+        size_t best = 0;
+        for (size_t i = 0; i < table.size(); ++i) {
+            map_with_preset(maps[i], parts, table[i]);
+            const bool signed_by = has_signature(parts, table[i], sig[i]);
+            score[i] = (complete(maps[i]) ? 1000 : 0) + found_count(maps[i]) * 10 + (signed_by ? 5 : 0) +
+                       exact_count(maps[i]);
+            if (score[i] > score[best])
+                best = i;
         }
+        Mapping m = maps[best];
+        const Preset& p = table[best];
+        const bool signed_by = !sig[best].empty();
+        m.confidence = complete(m) ? (signed_by ? "high" : "medium") : "low";
+        m.reason = "auto-detected: " + p.renderer + " channel names matched (" + found_summary(m) + ")";
+        if (signed_by)
+            m.reason += "; " + sig[best] + " identifies " + p.renderer;
+        if (!complete(m))
+            m.reason += "; no preset finds both a normal and a position or depth AOV";
+        // Other presets that match as well (as many roles, as many spelled exactly): the same
+        // reading is harmless, a different one is a real ambiguity to settle with --preset.
+        std::string same, differ;
+        for (size_t i = 0; i < table.size(); ++i) {
+            if (i == best || !complete(maps[i]) || found_count(maps[i]) != found_count(m) ||
+                exact_count(maps[i]) != exact_count(m))
+                continue;
+            if (same_reading(maps[i], m))
+                same += (same.empty() ? "" : ", ") + table[i].name;
+            else
+                differ += (differ.empty() ? "" : ", ") + table[i].name;
+        }
+        if (!same.empty())
+            m.reason += "; " + same + " would read these channels the same way";
+        if (!differ.empty() && complete(m)) {
+            m.reason += "; " + differ + " would read them differently (use --preset to choose)";
+            if (!signed_by)
+                m.confidence = "low";
+        }
+        dst = m;
     } else {
         const Preset* p = find_preset(preset_name);
         if (!p) {
@@ -464,4 +862,11 @@ std::string list_channels(const std::vector<PartInfo>& parts, std::size_t max_na
 }
 
 }  // namespace io
+
+Status check_aov_override(const std::string& role, const std::string& value)
+{
+    io::AovOverride o;
+    return io::parse_override(role, value, o);
+}
+
 }  // namespace ssdo

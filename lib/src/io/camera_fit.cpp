@@ -621,6 +621,82 @@ Status fit_pinhole(Camera& cam, const std::vector<Correspondence>& points, int d
     return cam.validate();
 }
 
+Status fit_orthographic(Camera& cam, const std::vector<Correspondence>& points, int dw, int dh, FitReport& rep,
+                        double fixed_scale)
+{
+    if (points.size() < 8)
+        return Status::Error("too few foreground pixels to fit an orthographic camera (" +
+                             std::to_string(points.size()) + ")");
+    const Centred cp = centre(points);
+    // u = a·X + a0, v = b·X + b0 over centred X: two independent 4-unknown least squares.
+    std::vector<double> ata(16, 0.0), atu(4, 0.0), atv(4, 0.0);
+    for (const auto& p : cp.pts) {
+        const double r[4] = {p.X[0], p.X[1], p.X[2], 1.0};
+        for (int i = 0; i < 4; ++i) {
+            for (int j = 0; j < 4; ++j)
+                ata[size_t(i * 4 + j)] += r[i] * r[j];
+            atu[size_t(i)] += r[i] * p.u;
+            atv[size_t(i)] += r[i] * p.v;
+        }
+    }
+    std::vector<double> a, b;
+    if (!solve(ata, atu, 4, a) || !solve(ata, atv, 4, b))
+        return Status::Error("the world positions are degenerate (all on a line or a point): no orthographic fit");
+    // u = cx + sx·(r1·X + t1), v = cy − sy·(r2·X + t2): a = sx·r1, b = −sy·r2.
+    double r1[3] = {a[0], a[1], a[2]}, r2[3] = {-b[0], -b[1], -b[2]};
+    const double sx = std::sqrt(r1[0] * r1[0] + r1[1] * r1[1] + r1[2] * r1[2]);
+    const double sy = std::sqrt(r2[0] * r2[0] + r2[1] * r2[1] + r2[2] * r2[2]);
+    if (!(sx > 0 && sy > 0))
+        return Status::Error("the orthographic fit has a zero scale");
+    for (int k = 0; k < 3; ++k)
+        r1[k] /= sx, r2[k] /= sy;
+    const double skew = r1[0] * r2[0] + r1[1] * r2[1] + r1[2] * r2[2];
+    if (std::fabs(skew) > 1e-3)
+        rep.notes.push_back("orthographic fit: image axes are not perpendicular in the world (cos " +
+                            fmt("%.3g", skew) + ")");
+    for (int k = 0; k < 3; ++k)
+        r2[k] -= skew * r1[k];
+    const double n2 = std::sqrt(r2[0] * r2[0] + r2[1] * r2[1] + r2[2] * r2[2]);
+    for (double& v : r2)
+        v /= n2;
+    // Right-handed camera frame: z = x × y points back towards the viewer (−z forward).
+    const double r3[3] = {r1[1] * r2[2] - r1[2] * r2[1], r1[2] * r2[0] - r1[0] * r2[2], r1[0] * r2[1] - r1[1] * r2[0]};
+    double fx = sx, fy = sy;
+    if (fixed_scale > 0) {
+        fx = fy = fixed_scale;
+    } else if (std::fabs(sx - sy) <= 1e-4 * std::max(sx, sy)) {
+        fx = fy = 0.5 * (sx + sy);  // square pixels, as every renderer writes them
+    }
+    const double cx = 0.5 * dw, cy = 0.5 * dh;
+    // Translation: u at the centroid is a[3] = cx + fx·t1 (the centred X is 0 there).
+    const double t1 = (a[3] - cx) / fx, t2 = -(b[3] - cy) / fy;
+    double zmax = -1e300, extent = 0;
+    for (const auto& p : cp.pts) {
+        zmax = std::max(zmax, r3[0] * p.X[0] + r3[1] * p.X[1] + r3[2] * p.X[2]);
+        extent = std::max(extent, std::sqrt(p.X[0] * p.X[0] + p.X[1] * p.X[1] + p.X[2] * p.X[2]));
+    }
+    const double t3 = -zmax - std::max(2.0 * extent, 1e-6);
+    Camera c;
+    c.projection = Camera::Projection::Orthographic;
+    c.width = dw, c.height = dh;
+    c.fx = fx, c.fy = fy, c.cx = cx, c.cy = cy;
+    Mat4d M = mat4_identity();
+    const double* rows[3] = {r1, r2, r3};
+    const double t[3] = {t1, t2, t3};
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j)
+            M[size_t(i * 4 + j)] = rows[i][j];
+        M[size_t(i * 4 + 3)] = t[i] - (rows[i][0] * cp.c[0] + rows[i][1] * cp.c[1] + rows[i][2] * cp.c[2]);
+    }
+    c.world_to_camera = M;
+    reprojection_error(c, points, rep.mean_px, rep.max_px);
+    rep.model = fx == fy ? "orthographic, square pixels" : "orthographic";
+    if (Status s = c.validate(); !s)
+        return s;
+    cam = c;
+    return Status::OK();
+}
+
 Status fit_pose(Camera& cam, const std::vector<Correspondence>& points, FitReport& rep)
 {
     Centred cp = centre(points);

@@ -41,6 +41,16 @@ struct FitReport {
 Status fit_pinhole(Camera& cam, const std::vector<Correspondence>& points, int display_w, int display_h,
                    FitReport& report);
 
+/// Fits an orthographic camera to `points` (≥ 8, not collinear): the affine projection by
+/// linear least squares in double, then split into pixels-per-unit scales and a rotation.
+/// The principal point is the display centre (an orthographic image cannot tell it from a
+/// shift of the camera). The distance along the view axis is not observable either: the
+/// camera plane is put one point-cloud extent in front of the nearest point. When
+/// `fixed_scale` > 0 (pixels per world unit, from the caller) the scale is not fitted.
+/// Fails when the points are too few or degenerate.
+Status fit_orthographic(Camera& cam, const std::vector<Correspondence>& points, int display_w, int display_h,
+                        FitReport& report, double fixed_scale = 0.0);
+
 /// Fits only the pose of `cam` (its intrinsics fixed) to `points`.
 Status fit_pose(Camera& cam, const std::vector<Correspondence>& points, FitReport& report);
 

@@ -564,9 +564,27 @@ TEST(IoRead, NoCameraAnywhereIsRefusedWithFlags)
     ASSERT_FALSE(s);
     EXPECT_NE(s.message().find("--fov"), std::string::npos) << s.message();
     EXPECT_NE(s.message().find("--camera-matrix"), std::string::npos) << s.message();
+    // A field of view alone is not enough: the normals are world space and the pose unknown.
     ssdo::ReadOptions o;
     o.fallback_hfov = 50;
     s = ssdo::read_frame(f, path, o);
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.message().find("pose is unknown"), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("--camera-matrix"), std::string::npos) << s.message();
+    // With the pose (--camera-matrix) the depth-only file reads; the intrinsics are the
+    // caller's (a centred pinhole), not the render's, so positions are only roughly right.
+    o.use_camera_pose = true;
+    o.camera_pose = cam.world_to_camera;
+    o.fallback_hfov = 2 * std::atan(0.5 / 0.9) * 180 / M_PI;  // the test camera's fx = 0.9 W
+    ssdo::AovReport rep;
+    s = ssdo::read_frame(f, path, o, &rep);
+    ASSERT_TRUE(s) << s.message();
+    EXPECT_NE(rep.camera_source.find("--camera-matrix"), std::string::npos) << rep.camera_source;
+    EXPECT_NEAR(f.camera.fx, cam.fx, 1e-9);
+    // Without a pose but with camera-space normals declared, --fov alone is enough.
+    o.use_camera_pose = false;
+    o.aov_overrides = {{"normal", ":camera"}};
+    s = ssdo::read_frame(f, path, o, &rep);
     EXPECT_TRUE(s) << s.message();
 }
 

@@ -4,7 +4,9 @@
 // Order of work, so that a lying or broken file costs nothing: headers of every part are
 // read and checked against the limits, the channels are mapped to roles, and only then the
 // needed channel ranges are read, each read checked (OIIO 2.4 can return zeros for a
-// truncated part when its errors are not looked at).
+// truncated part when its errors are not looked at). Then the values are decoded (depth
+// sign and ramps, 0..1 normals), the camera is found, everything goes to camera space, and
+// a few data checks compare what the preset assumed with what the pixels say.
 
 #include <ssdo/io.h>
 
@@ -14,6 +16,8 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -23,6 +27,7 @@ namespace ssdo {
 
 namespace {
 
+using io::Encoding;
 using io::Role;
 using io::Space;
 
@@ -32,6 +37,8 @@ std::string fmt(const char* f, double a)
     std::snprintf(buf, sizeof(buf), f, a);
     return buf;
 }
+
+std::string pct(size_t n, size_t total) { return fmt("%.1f%%", total ? 100.0 * double(n) / double(total) : 0.0); }
 
 std::string oiio_error(OIIO::ImageInput* in)
 {
@@ -67,14 +74,111 @@ bool matrix_attribute(const OIIO::ImageSpec& spec, const char* name, double out[
     return false;
 }
 
+// OpenEXR worldToCamera (row vectors, +z forward) → ssdo world_to_camera (column vectors,
+// −z forward): transpose, then negate the z row (docs/conventions.md).
+Mat4d pose_from_exr(const double m[16])
+{
+    Mat4d r{};
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+            r[size_t(4 * i + j)] = m[4 * j + i];
+    for (int j = 0; j < 4; ++j)
+        r[size_t(8 + j)] = -r[size_t(8 + j)];
+    return r;
+}
+
 struct Raw {
     std::vector<float> data[io::kRoleCount];  // per role, ncomp floats per pixel
 };
 
 int ncomp(Role r) { return (r == Role::Depth || r == Role::Alpha) ? 1 : 3; }
 
-Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, AovReport* report)
+std::string encoding_text(const io::RoleMatch& r)
 {
+    switch (r.encoding) {
+    case Encoding::Raw: return r.role == Role::Normal ? "signed (-1..1)" : "raw";
+    case Encoding::Unit01: return "unit01 (n = 2c - 1)";
+    case Encoding::Negated: return "neg (depth = -value)";
+    case Encoding::Ramp:
+        return r.ramp_known ? "ramp (depth = " + fmt("%g", r.ramp[0]) + " + value x " + fmt("%g", r.ramp[1] - r.ramp[0]) +
+                                  ")"
+                            : "ramp 0..1 (distances unknown)";
+    }
+    return "?";
+}
+
+// Sky markers seen in the file (for the report's sky line).
+std::string observed_sky(const Raw& raw, const io::Mapping& map, size_t npix)
+{
+    std::string s;
+    auto add = [&](const std::string& what, size_t n) {
+        if (n)
+            s += (s.empty() ? "" : ", ") + what + " on " + std::to_string(n) + " px";
+    };
+    if (map[Role::Depth].found) {
+        const auto& z = raw.data[int(Role::Depth)];
+        size_t big = 0, inf = 0, zero = 0, nan = 0;
+        float big_value = 0;
+        bool big_same = true;
+        for (size_t i = 0; i < npix; ++i) {
+            const float v = z[i];
+            if (std::isnan(v))
+                ++nan;
+            else if (std::isinf(v))
+                ++inf;
+            else if (v == 0)
+                ++zero;
+            else if (std::fabs(v) >= 1e10f) {
+                if (big && v != big_value)
+                    big_same = false;
+                big_value = v, ++big;
+            }
+        }
+        const std::string& ch = map[Role::Depth].channel_names[0];
+        add(ch + (big_same ? " = " + fmt("%g", big_value) : " >= 1e10"), big);
+        add(ch + " = inf", inf);
+        add(ch + " = 0", zero);
+        add(ch + " = NaN", nan);
+    }
+    if (map[Role::Normal].found) {
+        const auto& n = raw.data[int(Role::Normal)];
+        size_t zero = 0;
+        for (size_t i = 0; i < npix; ++i)
+            zero += (n[3 * i] == 0 && n[3 * i + 1] == 0 && n[3 * i + 2] == 0) ? 1 : 0;
+        add("zero normal", zero);
+    }
+    if (map[Role::Position].found) {
+        const auto& p = raw.data[int(Role::Position)];
+        size_t zero = 0;
+        for (size_t i = 0; i < npix; ++i)
+            zero += (p[3 * i] == 0 && p[3 * i + 1] == 0 && p[3 * i + 2] == 0) ? 1 : 0;
+        add("position 0", zero);
+    }
+    if (map[Role::Alpha].found) {
+        const auto& a = raw.data[int(Role::Alpha)];
+        size_t zero = 0;
+        for (size_t i = 0; i < npix; ++i)
+            zero += !(a[i] > 0) ? 1 : 0;
+        add("alpha 0", zero);
+    }
+    return s.empty() ? std::string("no background markers (every pixel is a surface)") : s;
+}
+
+Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, AovReport& rep)
+{
+    // ---- the caller's camera options ---------------------------------------------------------
+    if (opt.fallback_hfov < 0 || !(opt.fallback_hfov < 180) || opt.fallback_ortho_width < 0 ||
+        !std::isfinite(opt.fallback_ortho_width))
+        return Status::Error("the field of view must be in (0, 180) degrees and the orthographic width positive");
+    if (opt.fallback_hfov > 0 && opt.fallback_ortho_width > 0)
+        return Status::Error("give either a field of view (--fov) or an orthographic width (--ortho-width), not both");
+    const bool caller_intrinsics = opt.fallback_hfov > 0 || opt.fallback_ortho_width > 0;
+    if (opt.use_camera_pose && !caller_intrinsics && !opt.use_camera)
+        return Status::Error("a camera matrix (--camera-matrix) needs the intrinsics too: give --fov DEG or "
+                             "--ortho-width W");
+    const std::string caller_desc = opt.fallback_hfov > 0 ? "--fov " + fmt("%g", opt.fallback_hfov) + " deg"
+                                                          : "--ortho-width " + fmt("%g", opt.fallback_ortho_width);
+
     auto in = OIIO::ImageInput::open(path);
     if (!in)
         return Status::Error(path + ": cannot open: " + oiio_error(nullptr));
@@ -95,8 +199,11 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         part.channels.assign(spec.channelnames.begin(), spec.channelnames.end());
         part.channels.resize(size_t(spec.nchannels));
         part.deep = spec.deep;
-        for (const auto& a : spec.extra_attribs)
+        for (const auto& a : spec.extra_attribs) {
             part.attribute_names.push_back(a.name().string());
+            if (a.type() == OIIO::TypeString && a.nvalues() == 1)
+                part.string_attributes.push_back({a.name().string(), a.get_string()});
+        }
         specs.push_back(spec);
         parts.push_back(std::move(part));
     }
@@ -108,6 +215,28 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     io::Mapping map;
     if (Status s = io::map_aovs(map, parts, opt.preset, opt.aov_overrides); !s)
         return s.with_context(path);
+    rep.preset = map.preset ? map.preset->name : std::string("custom");
+    rep.confidence = map.confidence;
+    rep.preset_reason = map.reason;
+    rep.notes = map.notes;
+    auto fill_roles = [&]() {
+        rep.roles.clear();
+        for (const io::RoleMatch& r : map.roles) {
+            if (!r.found)
+                continue;
+            AovReport::Role rr;
+            rr.role = role_name(r.role);
+            rr.part = parts[size_t(r.part)].label();
+            rr.channels = r.channel_names;
+            rr.space = io::space_name(r.space);
+            rr.encoding = encoding_text(r);
+            rr.note = r.note;
+            rep.roles.push_back(rr);
+        }
+    };
+    fill_roles();
+    if (map.preset)
+        rep.sky = map.preset->sky;
     // Auto-detection tried every preset, so the error lists every preset's patterns.
     const io::Preset* shown = map.confidence == "explicit" ? map.preset : nullptr;
     if (!map[Role::Normal].found)
@@ -119,12 +248,6 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                              io::describe_patterns(Role::Position, shown) + ", " +
                              io::describe_patterns(Role::Depth, shown) + "; channels present: " +
                              io::list_channels(parts) + ")");
-
-    AovReport rep;
-    rep.preset = map.preset ? map.preset->name : std::string("custom");
-    rep.confidence = map.confidence;
-    rep.preset_reason = map.reason;
-    rep.notes = map.notes;
 
     // ---- windows and limits (before any pixel buffer exists) ----------------------------
     const OIIO::ImageSpec& ref = specs[size_t(map[Role::Normal].part)];
@@ -156,69 +279,103 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     const size_t npix = size_t(npix64);
     const int ox = ref.x - ref.full_x, oy = ref.y - ref.full_y;
     const int DW = ref.full_width, DH = ref.full_height;
-
-    for (const io::RoleMatch& r : map.roles) {
-        if (!r.found)
-            continue;
-        AovReport::Role rr;
-        rr.role = role_name(r.role);
-        rr.part = parts[size_t(r.part)].label();
-        rr.channels = r.channel_names;
-        rr.space = io::space_name(r.space);
-        rr.note = r.note;
-        rep.roles.push_back(rr);
-    }
+    rep.data_window = std::to_string(W) + "x" + std::to_string(H) + " at (" + std::to_string(ox) + ", " +
+                      std::to_string(oy) + ") in a " + std::to_string(DW) + "x" + std::to_string(DH) +
+                      " display window";
 
     // ---- pixels: only the mapped channels, in contiguous runs per part ------------------
-    Raw raw;
+    // Read in strips of rows through a small scratch buffer, never the whole window at once.
+    // Before any window-sized buffer exists, the last strip of every run is read: a file
+    // that declares a huge window but holds a few rows (a truncated or lying file) fails on
+    // its missing data, not by allocating gigabytes for rows that are not there.
+    struct Run {
+        size_t part;
+        int first, last;  // channels [first, last)
+    };
+    std::vector<Run> runs;
     for (size_t pi = 0; pi < parts.size(); ++pi) {
         std::vector<int> chans;
         for (const io::RoleMatch& r : map.roles)
             if (r.found && size_t(r.part) == pi)
                 chans.insert(chans.end(), r.channel_index.begin(), r.channel_index.end());
-        if (chans.empty())
-            continue;
         std::sort(chans.begin(), chans.end());
         chans.erase(std::unique(chans.begin(), chans.end()), chans.end());
         // Runs of needed channels; a gap of one or two unused channels is read through
         // rather than paying another decode of the whole part.
-        std::vector<std::pair<int, int>> runs;
         for (int c : chans) {
-            if (!runs.empty() && c - runs.back().second <= 2)
-                runs.back().second = c + 1;
+            if (!runs.empty() && runs.back().part == pi && c - runs.back().last <= 2)
+                runs.back().last = c + 1;
             else
-                runs.push_back({c, c + 1});
+                runs.push_back({pi, c, c + 1});
         }
-        for (const auto& run : runs) {
-            const int nc = run.second - run.first;
-            std::vector<float> buf(npix * size_t(nc));
-            bool ok = in->read_image(int(pi), 0, run.first, run.second, OIIO::TypeFloat, buf.data());
-            if (!ok || in->has_error())
-                return Status::Error(path + ": part " + parts[pi].label() + ": reading channels " +
-                                     parts[pi].channels[size_t(run.first)] + " .. " +
-                                     parts[pi].channels[size_t(run.second - 1)] + " failed: " + oiio_error(in.get()));
+    }
+    // Strips: whole tile rows for tiled parts, ~64 rows (a multiple of every EXR scanline
+    // block) for scanline ones, fewer for very wide windows.
+    auto strip_rows = [&](const OIIO::ImageSpec& sp) {
+        const int budget = int(std::max<std::int64_t>(1, std::min<std::int64_t>(64, (std::int64_t(1) << 22) / W)));
+        if (sp.tile_width > 0 && sp.tile_height > 0)
+            return sp.tile_height * std::max(1, budget / sp.tile_height);
+        return budget;
+    };
+    std::vector<float> scratch;
+    auto read_rows = [&](const Run& run, int r0, int r1) {
+        const OIIO::ImageSpec& sp = specs[run.part];
+        const int nc = run.last - run.first;
+        scratch.resize(size_t(r1 - r0) * size_t(W) * size_t(nc));
+        bool ok;
+        if (sp.tile_width > 0)
+            ok = in->read_tiles(int(run.part), 0, sp.x, sp.x + sp.width, sp.y + r0, sp.y + r1, sp.z,
+                                sp.z + std::max(1, sp.depth), run.first, run.last, OIIO::TypeFloat, scratch.data());
+        else
+            ok = in->read_scanlines(int(run.part), 0, sp.y + r0, sp.y + r1, sp.z, run.first, run.last, OIIO::TypeFloat,
+                                    scratch.data());
+        if (!ok || in->has_error())
+            return Status::Error(path + ": part " + parts[run.part].label() + ": reading channels " +
+                                 parts[run.part].channels[size_t(run.first)] + " .. " +
+                                 parts[run.part].channels[size_t(run.last - 1)] + " (rows " + std::to_string(r0) +
+                                 ".." + std::to_string(r1 - 1) + ") failed: " + oiio_error(in.get()));
+        return Status::OK();
+    };
+    for (const Run& run : runs) {
+        const int rows = strip_rows(specs[run.part]);
+        const int last0 = ((H - 1) / rows) * rows;
+        if (Status s = read_rows(run, last0, H); !s)
+            return s;
+    }
+    Raw raw;
+    for (const io::RoleMatch& r : map.roles)
+        if (r.found)
+            raw.data[int(r.role)].assign(npix * size_t(ncomp(r.role)), 0.0f);
+    for (const Run& run : runs) {
+        const int rows = strip_rows(specs[run.part]);
+        const int nc = run.last - run.first;
+        for (int r0 = 0; r0 < H; r0 += rows) {
+            const int r1 = std::min(H, r0 + rows);
+            if (Status s = read_rows(run, r0, r1); !s)
+                return s;
+            const size_t base = size_t(r0) * size_t(W), n = size_t(r1 - r0) * size_t(W);
             for (const io::RoleMatch& r : map.roles) {
-                if (!r.found || size_t(r.part) != pi)
+                if (!r.found || r.part != int(run.part))
                     continue;
                 std::vector<float>& dst = raw.data[int(r.role)];
                 const int k = ncomp(r.role);
-                if (dst.empty())
-                    dst.resize(npix * size_t(k));
                 for (int c = 0; c < k; ++c) {
                     const int ci = r.channel_index[size_t(c)];
-                    if (ci < run.first || ci >= run.second)
+                    if (ci < run.first || ci >= run.last)
                         continue;
-                    const float* src = buf.data() + (ci - run.first);
-                    float* d = dst.data() + c;
-                    for (size_t i = 0; i < npix; ++i)
+                    const float* src = scratch.data() + (ci - run.first);
+                    float* d = dst.data() + base * size_t(k) + size_t(c);
+                    for (size_t i = 0; i < n; ++i)
                         d[i * size_t(k)] = src[i * size_t(nc)];
                 }
             }
         }
     }
+    std::vector<float>().swap(scratch);
     in->close();
+    rep.sky += std::string(rep.sky.empty() ? "" : "; ") + "seen: " + observed_sky(raw, map, npix);
 
-    // ---- foreground mask from alpha and depth ---------------------------------------------
+    // ---- foreground mask from alpha ---------------------------------------------------------
     std::vector<std::uint8_t> valid(npix, 1);
     if (map[Role::Alpha].found) {
         const auto& a = raw.data[int(Role::Alpha)];
@@ -226,30 +383,165 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             if (!(a[i] > 0))
                 valid[i] = 0;
     }
-    if (map[Role::Depth].found) {
-        const auto& z = raw.data[int(Role::Depth)];
-        for (size_t i = 0; i < npix; ++i)
-            if (!(z[i] > 0 && z[i] < 1e10f))  // sky rules of design.md; NaN fails too
-                valid[i] = 0;
-    }
-    const auto& Nraw = raw.data[int(Role::Normal)];
-    const bool normal01 = map[Role::Normal].unsigned_normal;
 
-    // Foreground pixels with world positions, seen at their pixel centres: the samples for
+    // ---- normals: encoding ------------------------------------------------------------------
+    io::RoleMatch& nm = map[Role::Normal];
+    std::vector<float>& Nraw = raw.data[int(Role::Normal)];
+    {
+        // Unit normals stored signed have |c| = 1; stored as c = n/2 + 1/2 they have all
+        // components in [0, 1] and |2c − 1| = 1. A handful of pixels cannot tell; thousands can.
+        size_t n = 0, fits_signed = 0, fits_unit01 = 0;
+        for (size_t i = 0; i < npix; ++i) {
+            const float* c = &Nraw[3 * i];
+            if (!valid[i] || !std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(c[2]))
+                continue;
+            if (c[0] == 0 && c[1] == 0 && c[2] == 0)
+                continue;
+            ++n;
+            const double ls = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
+            fits_signed += std::fabs(ls - 1) < 0.05 ? 1 : 0;
+            const double u[3] = {2.0 * c[0] - 1, 2.0 * c[1] - 1, 2.0 * c[2] - 1};
+            const bool in01 = c[0] >= -1e-3f && c[1] >= -1e-3f && c[2] >= -1e-3f && c[0] <= 1.001f &&
+                              c[1] <= 1.001f && c[2] <= 1.001f;
+            const double lu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+            fits_unit01 += (in01 && std::fabs(lu - 1) < 0.05) ? 1 : 0;
+        }
+        const std::string ch = nm.channel_names[0];
+        if (n >= 16 && !nm.encoding_explicit) {
+            if (nm.encoding == Encoding::Raw && fits_unit01 >= 0.9 * double(n) && fits_signed < 0.5 * double(n)) {
+                nm.encoding = Encoding::Unit01;
+                rep.notes.push_back("normal " + ch + ": stored 0..1 (" + pct(fits_unit01, n) +
+                                    " of the pixels have |2c - 1| = 1, " + pct(fits_signed, n) +
+                                    " have |c| = 1): read as n = 2c - 1 (say --aov normal=:signed if that is wrong)");
+            } else if (nm.encoding == Encoding::Unit01 && fits_signed >= 0.9 * double(n) &&
+                       fits_unit01 < 0.5 * double(n)) {
+                nm.encoding = Encoding::Raw;
+                rep.notes.push_back("normal " + ch + ": stored signed (" + pct(fits_signed, n) +
+                                    " of the pixels have |c| = 1), not 0..1 as the preset expects: read as they are");
+            }
+        }
+        const size_t fits = nm.encoding == Encoding::Unit01 ? fits_unit01 : fits_signed;
+        if (n >= 16 && fits < 0.5 * double(n))
+            rep.notes.push_back("warning: normal " + ch + ": only " + pct(fits, n) +
+                                " of the foreground normals have unit length in the " +
+                                (nm.encoding == Encoding::Unit01 ? "unit01" : "signed") + " encoding");
+        for (size_t i = 0; i < npix; ++i) {
+            float* c = &Nraw[3 * i];
+            // A zero normal marks background (design.md); so does one too short to have a
+            // direction (denormals), which a renormalising transform would otherwise turn
+            // into a unit vector. In 0..1 storage black is background: c = 0 encodes no
+            // unit vector.
+            const double len = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
+            if (!(len > 1e-6)) {
+                if (std::isfinite(len))
+                    c[0] = c[1] = c[2] = 0;
+                continue;
+            }
+            if (nm.encoding == Encoding::Unit01)
+                for (int k = 0; k < 3; ++k)
+                    c[k] = 2.0f * c[k] - 1.0f;
+        }
+    }
+
+    // ---- depth: encoding, sign, ramps -------------------------------------------------------
+    io::RoleMatch& dm = map[Role::Depth];
+    bool depth_usable = dm.found;
+    std::string depth_problem;
+    if (dm.found) {
+        std::vector<float>& z = raw.data[int(Role::Depth)];
+        const std::string ch = dm.channel_names[0];
+        if (dm.encoding == Encoding::Ramp && !dm.ramp_known) {
+            depth_usable = false;
+            depth_problem = ch + " is a normalised 0..1 depth ramp (" + dm.note +
+                            "): its distances are not in the file; give them with --aov depth=" + ch +
+                            ":ramp=D0,D1 (the depth at value 0 and at value 1; V-Ray: Depth black, Depth white)";
+        } else {
+            if (dm.encoding == Encoding::Negated)
+                for (float& v : z)
+                    v = -v;
+            else if (dm.encoding == Encoding::Ramp)
+                for (float& v : z)
+                    v = float(dm.ramp[0] + double(v) * (dm.ramp[1] - dm.ramp[0]));
+            // A depth is positive in front of the camera; a channel that is negative there is
+            // the camera-space z of a −z-forward camera (Karma's Pz), positive where the
+            // preset expected negative is Mantra's. Sky values (±inf, |z| ≥ 1e10, 0) do not vote.
+            size_t neg = 0, pos = 0;
+            for (size_t i = 0; i < npix; ++i) {
+                const float v = z[i];
+                if (!valid[i] || !std::isfinite(v) || v == 0 || std::fabs(v) >= 1e10f)
+                    continue;
+                (v < 0 ? neg : pos)++;
+            }
+            if (!dm.encoding_explicit && neg > 0 && double(neg) >= 0.9 * double(neg + pos)) {
+                for (float& v : z)
+                    v = -v;
+                const bool undo = dm.encoding == Encoding::Negated;
+                dm.encoding = undo ? Encoding::Raw : Encoding::Negated;
+                rep.notes.push_back("depth " + ch + ": " + pct(neg, neg + pos) + " of the values are " +
+                                    (undo ? "positive although the preset expects camera-space z of a -z camera: "
+                                            "read as the depth itself"
+                                          : "negative: read as camera-space z of a -z-forward camera, depth = -value") +
+                                    " (say --aov depth=:raw or :neg to decide)");
+            }
+            if (dm.space == Space::InvZ)
+                for (float& v : z)
+                    v = v == 0 ? INFINITY : 1.0f / v;
+            // A normalised ramp (0..1, no sky value: VRayZDepth saved raw, a "depth" pass
+            // remapped for display) would be read as a set a fraction of a unit deep.
+            if (dm.encoding == Encoding::Raw && !dm.encoding_explicit && dm.space != Space::InvZ) {
+                bool all01 = true, any_pos = false;
+                for (size_t i = 0; i < npix && all01; ++i) {
+                    const float v = z[i];
+                    all01 = std::isfinite(v) && v >= 0 && v <= 1;
+                    any_pos = any_pos || v > 0;
+                }
+                if (all01 && any_pos) {
+                    depth_usable = false;
+                    depth_problem = "every value of " + ch +
+                                    " lies in [0, 1] and no pixel holds a sky value (0 is taken as sky, >= 1e10, "
+                                    "inf): this looks like a normalised depth ramp (such as V-Ray's VRayZDepth), not "
+                                    "a distance. Give its range with --aov depth=" +
+                                    ch + ":ramp=D0,D1 (the depth at value 0 and at value 1), or --aov depth=" + ch +
+                                    ":raw if these are distances";
+                }
+            }
+        }
+        if (!depth_usable) {
+            fill_roles();
+            if (!map[Role::Position].found)
+                return Status::Error(path + ": depth " + depth_problem);
+            rep.notes.push_back("depth " + depth_problem + "; not used (positions come from " +
+                                map[Role::Position].channel_names[0] + ")");
+        } else {
+            for (size_t i = 0; i < npix; ++i)
+                if (!(z[i] > 0 && z[i] < 1e10f))  // sky rules of design.md; NaN fails too
+                    valid[i] = 0;
+        }
+    }
+    fill_roles();  // the encodings the data checks settled on
+
+    // ---- positions in a camera space: ssdo's right away -------------------------------------
+    io::RoleMatch& pm = map[Role::Position];
+    if (pm.found && pm.space == Space::CameraLH)
+        for (size_t i = 0; i < npix; ++i)
+            raw.data[int(Role::Position)][3 * i + 2] *= -1.0f;
+    const bool world_pos = pm.found && pm.space == Space::World;
+    const bool camera_pos = pm.found && !world_pos;
+    const std::vector<float>* Praw = pm.found ? &raw.data[int(Role::Position)] : nullptr;
+    auto has_normal = [&](size_t i) {
+        const float* n = &Nraw[3 * i];
+        return std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2]) && (n[0] != 0 || n[1] != 0 || n[2] != 0);
+    };
+    // Foreground pixels with positions, seen at their pixel centres: the samples for
     // fitting / checking the camera. Streamed, not stored: at 4K a vector of every pixel's
     // correspondence would cost more than the frame itself.
-    const bool world_pos = map[Role::Position].found && map[Role::Position].space == Space::World;
-    const std::vector<float>* Praw = world_pos ? &raw.data[int(Role::Position)] : nullptr;
     auto is_fg = [&](size_t i) {
         const float* p = &(*Praw)[3 * i];
-        const float* n = &Nraw[3 * i];
         if (!valid[i] || !std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
             return false;
         if (p[0] == 0 && p[1] == 0 && p[2] == 0)  // renderers write P = 0 for the background
             return false;
-        if (!(std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2])))
-            return false;
-        return normal01 || n[0] != 0 || n[1] != 0 || n[2] != 0;
+        return has_normal(i);
     };
     auto correspondence = [&](size_t i) {
         io::Correspondence c;
@@ -260,7 +552,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         return c;
     };
     size_t nfg = 0;
-    if (world_pos)
+    if (pm.found)
         for (size_t i = 0; i < npix; ++i)
             nfg += is_fg(i) ? 1 : 0;
     // A few thousand well-spread samples pin the 11 unknowns down.
@@ -275,7 +567,8 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                 s.push_back(correspondence(i));
         return s;
     };
-    // The error reported is over every foreground pixel.
+    // The error reported is over every foreground pixel. World positions go through the
+    // whole camera, camera-space ones through its projection only.
     auto full_error = [&](const Camera& c, double& mean, double& mx) {
         double sum = 0;
         size_t n = 0;
@@ -284,7 +577,14 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             if (!is_fg(i))
                 continue;
             const io::Correspondence p = correspondence(i);
-            double e = io::reprojection_distance(c, p.X, p.u, p.v);
+            double e;
+            if (world_pos) {
+                e = io::reprojection_distance(c, p.X, p.u, p.v);
+            } else {
+                const float q[3] = {float(p.X[0]), float(p.X[1]), float(p.X[2])};
+                float u, v;
+                e = c.project(q, u, v) ? std::hypot(double(u) - p.u, double(v) - p.v) : -1;
+            }
             if (e < 0)
                 e = 1e30;  // behind the camera: as wrong as it gets
             sum += e, mx = std::max(mx, e), ++n;
@@ -292,11 +592,29 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         if (n)
             mean = sum / double(n);
     };
+    auto caller_camera = [&](const Mat4d& pose) {
+        Camera c;
+        if (opt.fallback_hfov > 0) {
+            c = Camera::perspective_fov(DW, DH, opt.fallback_hfov, pose);
+        } else {
+            c.projection = Camera::Projection::Orthographic;
+            c.width = DW, c.height = DH;
+            c.fx = c.fy = double(DW) / opt.fallback_ortho_width;
+            c.cx = 0.5 * DW, c.cy = 0.5 * DH;
+            c.world_to_camera = pose;
+        }
+        return c;
+    };
 
     // ---- camera -----------------------------------------------------------------------------
     Camera cam;
     bool have_cam = false;
-    bool normals_assumed_camera = false;
+    bool pose_known = false;  // false: the camera sits at the world origin for want of a pose
+    double w2c[16], w2n[16];
+    int pose_part = -1;  // a part with worldToCamera (perhaps without worldToNDC)
+    for (size_t p = 0; p < specs.size() && pose_part < 0; ++p)
+        if (matrix_attribute(specs[p], "worldToCamera", w2c))
+            pose_part = int(p);
     if (opt.use_camera) {
         cam = opt.camera;
         if (cam.width == 0 && cam.height == 0)
@@ -309,14 +627,19 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             return s.with_context(path + ": given camera");
         if (cam.source.empty())
             cam.source = "given by the caller";
-        have_cam = true;
+        have_cam = pose_known = true;
+    } else if (opt.use_camera_pose) {
+        cam = caller_camera(opt.camera_pose);
+        if (Status s = cam.validate(); !s)
+            return s.with_context(path + ": --camera-matrix");
+        cam.source = "given: --camera-matrix with " + caller_desc;
+        have_cam = pose_known = true;
     }
     if (!have_cam) {
-        double w2c[16], w2n[16];
         int found_in = -1;
         for (size_t pi = 0; pi < specs.size() && found_in < 0; ++pi) {
             // The normal's part first (its header describes that render), then the others.
-            const size_t p = pi == 0 ? size_t(map[Role::Normal].part) : (pi <= size_t(map[Role::Normal].part) ? pi - 1 : pi);
+            const size_t p = pi == 0 ? size_t(nm.part) : (pi <= size_t(nm.part) ? pi - 1 : pi);
             if (matrix_attribute(specs[p], "worldToCamera", w2c) && matrix_attribute(specs[p], "worldToNDC", w2n))
                 found_in = int(p);
         }
@@ -328,110 +651,151 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                                       ": camera from worldToCamera/worldToNDC");
             cam.source = std::string("exr metadata (worldToCamera, worldToNDC") +
                          (parts.size() > 1 ? ", part " + parts[size_t(found_in)].label() : std::string()) + ")";
-            have_cam = true;
-        } else {
-            for (const auto& sp : specs)
-                if (matrix_attribute(sp, "worldToCamera", w2c)) {
-                    rep.notes.push_back("the header has worldToCamera but no worldToNDC: intrinsics unknown, "
-                                        "not used");
-                    break;
-                }
+            have_cam = pose_known = true;
+        } else if (pose_part >= 0) {
+            matrix_attribute(specs[size_t(pose_part)], "worldToCamera", w2c);
+            rep.notes.push_back(std::string("the header has worldToCamera but no worldToNDC: intrinsics unknown") +
+                                (caller_intrinsics ? "; used as the pose with " + caller_desc
+                                                   : world_pos ? "; the camera is fitted instead" : ""));
         }
     }
     if (!have_cam && world_pos) {
-        io::FitReport fr;
+        // Pinhole and orthographic fits; the better one that is good enough wins.
+        io::FitReport fr, orr;
         std::vector<io::Correspondence> samples = subsample(4000);
-        Status s = io::fit_pinhole(cam, samples, DW, DH, fr);
-        double mean = -1, mx = -1;
-        if (s)
-            full_error(cam, mean, mx);
-        for (const auto& n : fr.notes)
+        Camera pin, ort;
+        Status ps = io::fit_pinhole(pin, samples, DW, DH, fr);
+        Status os = io::fit_orthographic(ort, samples, DW, DH, orr);
+        double pmean = -1, pmax = -1, omean = -1, omax = -1;
+        if (ps)
+            full_error(pin, pmean, pmax);
+        if (os)
+            full_error(ort, omean, omax);
+        const bool pin_ok = ps && pmean >= 0 && pmean <= opt.max_fit_error_px;
+        const bool ort_ok = os && omean >= 0 && omean <= opt.max_fit_error_px;
+        const bool use_ortho = ort_ok && (!pin_ok || omean < 0.5 * pmean);
+        for (const auto& n : (use_ortho ? orr : fr).notes)
             rep.notes.push_back("camera fit: " + n);
-        if (s && mean >= 0 && mean <= opt.max_fit_error_px) {
-            cam.source = "fit: " + fr.model + " from the world position AOV (" + std::to_string(samples.size()) +
-                         " of " + std::to_string(nfg) + " foreground pixels; mean " + fmt("%.4g", mean) +
-                         " px, max " + fmt("%.4g", mx) + " px)";
-            have_cam = true;
-        } else if (opt.fallback_hfov > 0) {
+        if (pin_ok || ort_ok) {
+            cam = use_ortho ? ort : pin;
+            const double mean = use_ortho ? omean : pmean, mx = use_ortho ? omax : pmax;
+            cam.source = "fit: " + (use_ortho ? orr.model : fr.model) + " from the world position AOV (" +
+                         std::to_string(samples.size()) + " of " + std::to_string(nfg) + " foreground pixels; mean " +
+                         fmt("%.4g", mean) + " px, max " + fmt("%.4g", mx) + " px)";
+            if (use_ortho)
+                rep.notes.push_back("orthographic camera: its distance along the view axis is not in the data; the "
+                                    "camera plane is placed in front of the nearest surface");
+            have_cam = pose_known = true;
+        } else if (caller_intrinsics) {
             // The intrinsics come from the caller; only the pose is fitted.
-            Camera c = Camera::perspective_fov(DW, DH, opt.fallback_hfov, mat4_identity());
+            Camera c = caller_camera(mat4_identity());
             io::FitReport pr;
-            Status ps = io::fit_pose(c, samples, pr);
-            double pm = -1, pmax = -1;
-            if (ps)
-                full_error(c, pm, pmax);
-            if (!ps || pm < 0 || pm > opt.max_fit_error_px)
-                return Status::Error(path + ": no camera: the fitted pose for --fov " + fmt("%g", opt.fallback_hfov) +
-                                     (ps ? " reprojects the position AOV with a mean error of " + fmt("%.3g", pm) +
-                                               " px (limit " + fmt("%g", opt.max_fit_error_px) + ")"
-                                         : ": " + ps.message()) +
+            Status s = opt.fallback_hfov > 0 ? io::fit_pose(c, samples, pr)
+                                             : io::fit_orthographic(c, samples, DW, DH, pr, c.fx);
+            double m = -1, mx = -1;
+            if (s)
+                full_error(c, m, mx);
+            if (!s || m < 0 || m > opt.max_fit_error_px)
+                return Status::Error(path + ": no camera: the fitted pose for " + caller_desc +
+                                     (s ? " reprojects the position AOV with a mean error of " + fmt("%.3g", m) +
+                                              " px (limit " + fmt("%g", opt.max_fit_error_px) + ")"
+                                        : ": " + s.message()) +
                                      "; give --camera-matrix");
             cam = c;
-            cam.source = "fallback --fov " + fmt("%g", opt.fallback_hfov) + " deg, pose fitted (mean " +
-                         fmt("%.4g", pm) + " px, max " + fmt("%.4g", pmax) + " px)";
-            have_cam = true;
+            cam.source = "fallback " + caller_desc + ", pose fitted (mean " + fmt("%.4g", m) + " px, max " +
+                         fmt("%.4g", mx) + " px)";
+            have_cam = pose_known = true;
         } else {
-            std::string why = !s ? s.message()
-                                 : "the best pinhole fit reprojects the position AOV with a mean error of " +
-                                       fmt("%.3g", mean) + " px, max " + fmt("%.3g", mx) + " px (limit " +
-                                       fmt("%g", opt.max_fit_error_px) + " px)";
+            std::string why;
+            if (!ps && !os)
+                why = ps.message();
+            else
+                why = "the best pinhole fit reprojects the position AOV with a mean error of " +
+                      (ps ? fmt("%.3g", pmean) : std::string("(failed)")) + " px, max " +
+                      (ps ? fmt("%.3g", pmax) : std::string("-")) + " px, the best orthographic fit " +
+                      (os ? fmt("%.3g", omean) : std::string("(failed)")) + " px (limit " +
+                      fmt("%g", opt.max_fit_error_px) + " px)";
             return Status::Error(path + ": no camera: the file has no worldToCamera/worldToNDC attributes and " + why +
                                  "; give the camera with --fov DEG or --camera-matrix");
         }
     }
-    if (!have_cam && map[Role::Position].found && map[Role::Position].space == Space::Camera &&
-        opt.fallback_hfov <= 0) {
-        // Camera-space positions: intrinsics by linear least squares, u = cx + fx·x/(−z).
-        const auto& P = raw.data[int(Role::Position)];
-        double sxx[2][3] = {{0}}, syy[2][3] = {{0}};  // normal equations for (f, c)
-        size_t n = 0;
-        for (int y = 0; y < H; ++y)
-            for (int x = 0; x < W; ++x) {
-                const size_t i = size_t(y) * size_t(W) + size_t(x);
-                const float* p = &P[3 * i];
-                if (!valid[i] || !(p[2] < 0) || !std::isfinite(p[0]) || !std::isfinite(p[1]))
-                    continue;
-                const double a = p[0] / -double(p[2]), b = -p[1] / -double(p[2]);
-                const double u = ox + x + 0.5, v = oy + y + 0.5;
-                sxx[0][0] += a * a, sxx[0][1] += a, sxx[1][1] += 1, sxx[0][2] += a * u, sxx[1][2] += u;
-                syy[0][0] += b * b, syy[0][1] += b, syy[1][1] += 1, syy[0][2] += b * v, syy[1][2] += v;
-                ++n;
+    if (!have_cam && camera_pos && !caller_intrinsics) {
+        // Camera-space positions: the intrinsics by linear least squares, per axis:
+        // perspective u = cx + fx·x/(−z), orthographic u = cx + fx·x. The better one wins.
+        struct Acc {
+            double saa = 0, sa = 0, n = 0, sau = 0, su = 0, suu = 0;
+            void add(double a, double u) { saa += a * a, sa += a, n += 1, sau += a * u, su += u, suu += u * u; }
+            bool solve(double& f, double& c, double& sse) const
+            {
+                const double det = saa * n - sa * sa;
+                if (!(std::fabs(det) > 1e-300))
+                    return false;
+                f = (sau * n - sa * su) / det;
+                c = (saa * su - sa * sau) / det;
+                sse = suu - 2 * f * sau - 2 * c * su + f * f * saa + 2 * f * c * sa + c * c * n;
+                return std::isfinite(f) && std::isfinite(c);
             }
-        auto solve2 = [](double m[2][3], double& f, double& c) {
-            const double det = m[0][0] * m[1][1] - m[0][1] * m[0][1];
-            if (!(std::fabs(det) > 1e-300))
-                return false;
-            f = (m[0][2] * m[1][1] - m[0][1] * m[1][2]) / det;
-            c = (m[0][0] * m[1][2] - m[0][1] * m[0][2]) / det;
-            return true;
         };
-        cam = Camera{};
-        cam.width = DW, cam.height = DH;
-        if (n >= 12 && solve2(sxx, cam.fx, cam.cx) && solve2(syy, cam.fy, cam.cy) && cam.validate()) {
-            cam.source = "fit: pinhole intrinsics from the camera-space position AOV";
+        Acc px, py, ox_, oy_;
+        const auto& P = *Praw;
+        for (size_t i = 0; i < npix; ++i) {
+            if (!is_fg(i))
+                continue;
+            const float* p = &P[3 * i];
+            const double u = ox + int(i % size_t(W)) + 0.5, v = oy + int(i / size_t(W)) + 0.5;
+            if (p[2] < 0) {
+                px.add(p[0] / -double(p[2]), u);
+                py.add(-p[1] / -double(p[2]), v);
+            }
+            ox_.add(p[0], u);
+            oy_.add(-double(p[1]), v);
+        }
+        Camera persp, ortho;
+        persp.width = ortho.width = DW, persp.height = ortho.height = DH;
+        ortho.projection = Camera::Projection::Orthographic;
+        double e1 = 0, e2 = 0, e3 = 0, e4 = 0;
+        const bool pok = px.n >= 12 && px.solve(persp.fx, persp.cx, e1) && py.solve(persp.fy, persp.cy, e2) &&
+                         persp.validate() && px.n >= 0.9 * double(nfg);
+        const bool ook = ox_.n >= 12 && ox_.solve(ortho.fx, ortho.cx, e3) && oy_.solve(ortho.fy, ortho.cy, e4) &&
+                         ortho.validate();
+        if (pok || ook) {
+            // A near tie (a fronto-parallel plane fits both) goes to the pinhole.
+            const double tie = 1e-8 * (px.n + 1);
+            const bool use_o = ook && (!pok || e3 + e4 + tie < 0.5 * (e1 + e2));
+            cam = use_o ? ortho : persp;
+            cam.source = std::string("fit: ") + (use_o ? "orthographic" : "pinhole") +
+                         " intrinsics from the camera-space position AOV";
+            if (pose_part >= 0) {
+                cam.world_to_camera = pose_from_exr(w2c);
+                cam.source += ", pose from worldToCamera";
+                pose_known = true;
+            }
             have_cam = true;
         }
     }
-    if (!have_cam && opt.fallback_hfov > 0) {
-        cam = Camera::perspective_fov(DW, DH, opt.fallback_hfov, mat4_identity());
-        cam.source = "fallback --fov " + fmt("%g", opt.fallback_hfov) + " deg, camera at the world origin";
+    if (!have_cam && caller_intrinsics) {
+        Mat4d pose = mat4_identity();
+        if (pose_part >= 0)
+            pose = pose_from_exr(w2c), pose_known = true;
+        cam = caller_camera(pose);
+        if (Status s = cam.validate(); !s)
+            return s.with_context(path + ": " + caller_desc);
+        cam.source = "fallback " + caller_desc +
+                     (pose_known ? ", pose from the file's worldToCamera" : ", camera at the world origin (no pose)");
         have_cam = true;
-        if (map[Role::Normal].space == Space::World) {
-            normals_assumed_camera = true;
-            rep.notes.push_back("no camera transform known: world-space normals are taken as camera space");
-        }
     }
     if (!have_cam)
         return Status::Error(path + ": no camera: the file has no worldToCamera/worldToNDC attributes and no "
                                     "world-space position AOV to fit one from; give --fov DEG or --camera-matrix");
+    if (nm.space == Space::World && !pose_known)
+        return Status::Error(path + ": normal " + nm.channel_names[0] +
+                             " is world space but the camera's pose is unknown (" + cam.source +
+                             "): give --camera-matrix (world to camera) too, or say the normals are camera space "
+                             "with --aov normal=:camera");
+    if (!pose_known)
+        rep.notes.push_back("camera pose unknown: the camera is taken to sit at the world origin (only the "
+                            "orientation of an environment map depends on it)");
     rep.camera_source = cam.source;
-    if (world_pos && nfg > 0) {
-        full_error(cam, rep.reprojection_error_mean, rep.reprojection_error_max);
-        if (rep.reprojection_error_mean > opt.max_fit_error_px || rep.reprojection_error_mean < 0)
-            rep.notes.push_back("warning: the position AOV does not reproject through this camera (mean " +
-                                fmt("%.3g", rep.reprojection_error_mean) +
-                                " px): camera and render may not match");
-    }
 
     // ---- to camera space -------------------------------------------------------------------
     Frame f;
@@ -440,9 +804,10 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     f.camera = cam;
     f.position.resize(3 * npix);
     f.normal.resize(3 * npix);
-    if (map[Role::Position].found) {
-        const auto& P = raw.data[int(Role::Position)];
-        if (map[Role::Position].space == Space::World) {
+    const bool ortho = cam.projection == Camera::Projection::Orthographic;
+    if (pm.found) {
+        const auto& P = *Praw;
+        if (world_pos) {
             // Camera-relative in double: a set 1e6 units from the origin keeps its precision.
             for (size_t i = 0; i < npix; ++i) {
                 const double w[3] = {P[3 * i], P[3 * i + 1], P[3 * i + 2]};
@@ -453,7 +818,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         }
     } else {
         const auto& Z = raw.data[int(Role::Depth)];
-        const bool ray = map[Role::Depth].space == Space::Ray;
+        const bool ray = dm.space == Space::Ray;
         for (int y = 0; y < H; ++y)
             for (int x = 0; x < W; ++x) {
                 const size_t i = size_t(y) * size_t(W) + size_t(x);
@@ -464,7 +829,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                 }
                 const float px = float(ox + x) + 0.5f, py = float(oy + y) + 0.5f;
                 float d = Z[i];
-                if (ray && cam.projection == Camera::Projection::Perspective) {
+                if (ray && !ortho) {
                     float dir[3];
                     cam.ray_direction(px, py, dir);
                     d *= -dir[2];  // ray distance → planar depth
@@ -472,21 +837,169 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                 cam.unproject_planar(px, py, d, p);
             }
     }
-    {
-        const bool world_n = map[Role::Normal].space == Space::World && !normals_assumed_camera;
+    auto normals_to_camera = [&](Space space) {
         for (size_t i = 0; i < npix; ++i) {
-            double n[3] = {Nraw[3 * i], Nraw[3 * i + 1], Nraw[3 * i + 2]};
-            if (normal01)
-                for (double& v : n)
-                    v = v * 2.0 - 1.0;
-            if (world_n) {
-                cam.world_to_camera_dir(n, &f.normal[3 * i]);
+            const float* c = &Nraw[3 * i];
+            float* n = &f.normal[3 * i];
+            if (space == Space::World) {
+                const double w[3] = {c[0], c[1], c[2]};
+                cam.world_to_camera_dir(w, n);
+                if (!(c[0] != 0 || c[1] != 0 || c[2] != 0))
+                    n[0] = n[1] = n[2] = 0;
             } else {
-                for (int k = 0; k < 3; ++k)
-                    f.normal[3 * i + size_t(k)] = float(n[k]);
+                n[0] = c[0], n[1] = c[1], n[2] = space == Space::CameraLH ? -c[2] : c[2];
+            }
+        }
+    };
+    normals_to_camera(nm.space);
+
+    // ---- data check: do the normals agree with the surface the positions describe? --------
+    {
+        // Geometric normals from neighbouring positions (continuous surfaces only), against
+        // the AOV under each reading of its space. A wrong space (a renderer's camera-space
+        // normals read as world space) shows as a lower agreement on nearly every pixel —
+        // even when the camera is turned only a little from the world axes, where the mean
+        // alone hardly moves.
+        std::vector<std::array<double, 3>> geo;   // camera-space geometric normal, facing the camera
+        std::vector<size_t> at;                   // its pixel
+        for (int y = 0; y + 1 < H; ++y)
+            for (int x = 0; x + 1 < W; ++x) {
+                const size_t i = size_t(y) * size_t(W) + size_t(x), r = i + 1, d = i + size_t(W);
+                if (!valid[i] || !valid[r] || !valid[d] || !has_normal(i))
+                    continue;
+                const float *p = &f.position[3 * i], *pr = &f.position[3 * r], *pd = &f.position[3 * d];
+                const double dz = std::fabs(double(p[2]));
+                if (!(dz > 0) || std::fabs(pr[2] - p[2]) > 0.05 * dz || std::fabs(pd[2] - p[2]) > 0.05 * dz)
+                    continue;
+                const double a[3] = {pd[0] - p[0], pd[1] - p[1], pd[2] - p[2]};
+                const double b[3] = {pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]};
+                std::array<double, 3> g = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                                           a[0] * b[1] - a[1] * b[0]};
+                const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+                if (!(gl > 0) || !std::isfinite(gl))
+                    continue;
+                // The geometric normal is turned to face the camera; the AOV's is not: turning
+                // it too would make a z-flipped reading of a frontal surface look right.
+                const double view[3] = {ortho ? 0.0 : -p[0], ortho ? 0.0 : -p[1], ortho ? 1.0 : -double(p[2])};
+                const double gs = (g[0] * view[0] + g[1] * view[1] + g[2] * view[2]) < 0 ? -1 : 1;
+                for (double& v : g)
+                    v *= gs / gl;
+                geo.push_back(g);
+                at.push_back(i);
+            }
+        auto cosines = [&](Space space) {
+            std::vector<double> c(geo.size(), -1.0);
+            for (size_t k = 0; k < geo.size(); ++k) {
+                const float* raw_n = &Nraw[3 * at[k]];
+                double n[3];
+                if (space == Space::World) {
+                    float t[3];
+                    const double w[3] = {raw_n[0], raw_n[1], raw_n[2]};
+                    cam.world_to_camera_dir(w, t);
+                    n[0] = t[0], n[1] = t[1], n[2] = t[2];
+                } else {
+                    n[0] = raw_n[0], n[1] = raw_n[1], n[2] = space == Space::CameraLH ? -raw_n[2] : raw_n[2];
+                }
+                const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                if (nl > 0)
+                    c[k] = (geo[k][0] * n[0] + geo[k][1] * n[1] + geo[k][2] * n[2]) / nl;
+            }
+            return c;
+        };
+        auto mean = [](const std::vector<double>& v) {
+            double s = 0;
+            for (double x : v)
+                s += x;
+            return v.empty() ? 0.0 : s / double(v.size());
+        };
+        if (geo.size() >= 32) {
+            const std::vector<double> declared = cosines(nm.space);
+            const double dmean = mean(declared);
+            std::string line = "normal check: " + nm.channel_names[0] + " agrees with the surface the positions "
+                               "describe (mean cos " + fmt("%.3f", dmean) + " over " + std::to_string(geo.size()) +
+                               " px)";
+            Space best = nm.space;
+            double best_mean = dmean, best_wins = 0;
+            for (Space sp : {Space::World, Space::Camera, Space::CameraLH}) {
+                if (sp == nm.space || (sp == Space::World && !pose_known))
+                    continue;
+                const std::vector<double> alt = cosines(sp);
+                size_t wins = 0;
+                for (size_t k = 0; k < alt.size(); ++k)
+                    wins += alt[k] > declared[k] + 1e-6 ? 1 : 0;
+                const double m = mean(alt), w = double(wins) / double(alt.size());
+                if (m > best_mean + 0.02 && w >= 0.8 && m >= 0.9)
+                    best = sp, best_mean = m, best_wins = w;
+            }
+            if (best != nm.space) {
+                const std::string alt = "mean cos " + fmt("%.3f", best_mean) + " read as " + io::space_keyword(best) +
+                                        " space, closer on " + fmt("%.0f%%", 100 * best_wins) + " of the pixels";
+                if (nm.space_explicit) {
+                    rep.notes.push_back("warning: " + line + " in " + io::space_keyword(nm.space) + " space, but " +
+                                        alt + " — kept as given with --aov");
+                } else {
+                    rep.notes.push_back("warning: " + line + " in " + io::space_keyword(nm.space) +
+                                        " space as the preset says, but " + alt + ": read as " +
+                                        io::space_keyword(best) + " (say --aov normal=:" + io::space_keyword(nm.space) +
+                                        " to insist)");
+                    nm.space = best;
+                    normals_to_camera(best);
+                    fill_roles();
+                }
+            } else if (dmean < 0.7) {
+                rep.notes.push_back("warning: " + line + ": normals and positions disagree");
+            } else {
+                rep.notes.push_back(line);
             }
         }
     }
+
+    // ---- data check: which depth kind does the depth channel hold? -------------------------
+    if (dm.found && depth_usable && pm.found) {
+        const auto& Z = raw.data[int(Role::Depth)];
+        double err_planar = 0, err_ray = 0;
+        size_t n = 0;
+        for (size_t i = 0; i < npix; ++i) {
+            if (!valid[i] || !is_fg(i))
+                continue;
+            const float* p = &f.position[3 * i];
+            const double planar = -double(p[2]);
+            const double ray = ortho ? planar : std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + planar * planar);
+            if (!(planar > 0))
+                continue;
+            err_planar = std::max(err_planar, std::fabs(Z[i] - planar) / planar);
+            err_ray = std::max(err_ray, std::fabs(Z[i] - ray) / ray);
+            ++n;
+        }
+        if (n >= 16) {
+            const std::string ch = dm.channel_names[0];
+            const bool planar_fits = err_planar < 1e-3, ray_fits = err_ray < 1e-3;
+            const bool declared_ray = dm.space == Space::Ray;
+            const char* declared = declared_ray ? "ray distance" : "planar depth";
+            if ((declared_ray ? ray_fits : planar_fits))
+                rep.notes.push_back("depth check: " + ch + " matches the positions' " + declared + " (max rel. " +
+                                    fmt("%.2g", declared_ray ? err_ray : err_planar) + ")");
+            else if (planar_fits || ray_fits)
+                rep.notes.push_back("warning: depth check: " + ch + " holds " +
+                                    (planar_fits ? "planar depth" : "ray distance") + ", not " + declared +
+                                    " as assumed (only its sky values are used: positions come from " +
+                                    pm.channel_names[0] + ")");
+            else
+                rep.notes.push_back("warning: depth check: " + ch + " matches neither the planar depth (max rel. " +
+                                    fmt("%.2g", err_planar) + ") nor the ray distance (" + fmt("%.2g", err_ray) +
+                                    ") of " + pm.channel_names[0]);
+        }
+    }
+
+    // ---- reprojection of the position AOV through the camera --------------------------------
+    if (pm.found && nfg > 0) {
+        full_error(cam, rep.reprojection_error_mean, rep.reprojection_error_max);
+        if (rep.reprojection_error_mean > opt.max_fit_error_px || rep.reprojection_error_mean < 0)
+            rep.notes.push_back("warning: the position AOV does not reproject through this camera (mean " +
+                                fmt("%.3g", rep.reprojection_error_mean) +
+                                " px): camera and render may not match");
+    }
+
     if (map[Role::Albedo].found)
         f.albedo = std::move(raw.data[int(Role::Albedo)]);
     if (map[Role::Direct].found) {
@@ -510,11 +1023,10 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     for (auto v : f.valid)
         nvalid += v;
     rep.notes.push_back(std::to_string(nvalid) + " of " + std::to_string(npix) + " pixels are foreground");
+    rep.effects = std::string("ao, direct") + (f.direct.empty() ? "" : ", indirect") + (f.albedo.empty() ? "" : ", beauty");
     if (Status s = f.validate(); !s)
         return s.with_context(path);
     out = std::move(f);
-    if (report)
-        *report = std::move(rep);
     return Status::OK();
 }
 
@@ -524,15 +1036,20 @@ Status read_frame(Frame& frame, const std::string& path, const ReadOptions& opti
 {
     // OIIO and the standard library may throw (bad_alloc on a huge but allowed window,
     // Imath exceptions inside plugins); nothing crosses the public boundary.
+    AovReport rep;
+    Status s;
     try {
-        return read_impl(frame, path, options, report);
+        s = read_impl(frame, path, options, rep);
     } catch (const std::bad_alloc&) {
-        return Status::Error(path + ": out of memory while reading");
+        s = Status::Error(path + ": out of memory while reading");
     } catch (const std::exception& e) {
-        return Status::Error(path + ": " + e.what());
+        s = Status::Error(path + ": " + e.what());
     } catch (...) {
-        return Status::Error(path + ": unknown error while reading");
+        s = Status::Error(path + ": unknown error while reading");
     }
+    if (report)
+        *report = std::move(rep);
+    return s;
 }
 
 }  // namespace ssdo

@@ -27,18 +27,26 @@ std::string AovReport::to_string() const
         std::snprintf(head, sizeof(head), "  %-9s ", r.role.c_str());
         s += head + std::string("part ") + r.part + ": " + chs;
         if (!r.space.empty())
-            s += "  [" + r.space + "]";
+            s += "  [" + r.space + (r.encoding.empty() || r.encoding == "raw" ? "" : "; " + r.encoding) + "]";
         s += "\n";
         if (!r.note.empty())
             s += "            " + r.note + "\n";
     }
+    if (!sky.empty())
+        s += "sky: " + sky + "\n";
+    if (!data_window.empty())
+        s += "data window: " + data_window + "\n";
     s += "camera: " + (camera_source.empty() ? std::string("(none)") : camera_source) + "\n";
     if (reprojection_error_mean >= 0) {
         char buf[128];
         std::snprintf(buf, sizeof(buf), "  position AOV reprojection error: mean %.4g px, max %.4g px\n",
                       reprojection_error_mean, reprojection_error_max);
         s += buf;
+    } else if (!camera_source.empty()) {
+        s += "  position AOV reprojection error: not measured (no position AOV)\n";
     }
+    if (!effects.empty())
+        s += "effects supported: " + effects + "\n";
     if (!notes.empty()) {
         s += "notes:\n";
         for (const auto& n : notes)
