@@ -35,14 +35,42 @@ double seconds_since(std::chrono::steady_clock::time_point t0)
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-ssdo::Status make_environment(const Options& opt, ssdo::Environment& env)
+// The colour pipeline of a run: one config, processors shared by every frame and thread,
+// and the resolved names of the spaces the options name.
+struct ColorSetup {
+    ssdo::ColorPipeline pipeline;
+    std::string aov, working, output, env;
+};
+
+// Resolves the config and every colourspace named on the command line up front, so a
+// misspelt name fails before any frame is read, with the list of valid names.
+ssdo::Status make_color(const Options& opt, ColorSetup& c)
+{
+    if (auto st = ssdo::ColorPipeline::create(c.pipeline, opt.color_config); !st)
+        return st;
+    if (auto st = c.pipeline.resolve(opt.working_space, c.working); !st)
+        return st.with_context("--working-space");
+    if (auto st = c.pipeline.resolve(opt.aov_colorspace, c.aov); !st)
+        return st.with_context("--aov-colorspace");
+    if (auto st = c.pipeline.resolve(opt.output_colorspace.empty() ? opt.working_space : opt.output_colorspace,
+                                     c.output);
+        !st)
+        return st.with_context("--output-colorspace");
+    if (!opt.env_colorspace.empty())
+        if (auto st = c.pipeline.resolve(opt.env_colorspace, c.env); !st)
+            return st.with_context("--env-colorspace");
+    return ssdo::Status::OK();
+}
+
+ssdo::Status make_environment(const Options& opt, const ColorSetup& color, ssdo::Environment& env)
 {
     if (opt.env_file.empty()) {
+        // --env-color is radiance in the working space already.
         env = ssdo::Environment::constant(opt.env_color[0], opt.env_color[1], opt.env_color[2]);
         return ssdo::Status::OK();
     }
     return ssdo::Environment::load(opt.env_file, opt.env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y,
-                                   opt.env_rotate, env);
+                                   opt.env_rotate, env, &color.pipeline, color.env, color.working);
 }
 
 std::string preview_layer(const Options& opt, const ssdo::Result& r)
@@ -108,7 +136,8 @@ private:
     std::mutex mutex_;
 };
 
-FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, const FrameJob& job, int nthreads)
+FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, const ColorSetup& color,
+                           const FrameJob& job, int nthreads)
 {
     namespace fs = std::filesystem;
     FrameOutcome o;
@@ -138,6 +167,10 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
         return failed(job.in, st);
     if (opt.verbosity >= 2)
         std::printf("%s", report.to_string().c_str());
+    // Colour AOVs into the working space; P, N, Z and alpha are data and stay as read.
+    if (color.aov != color.working)
+        if (auto st = ssdo::convert_frame_colors(frame, color.pipeline, color.aov, color.working, nthreads); !st)
+            return failed(job.in, st);
     ssdo::Result result;
     ssdo::Counters counters;
     if (auto st = ssdo::compute(result, frame, env, opt.settings, nthreads, &counters); !st)
@@ -147,11 +180,20 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     wo.metadata.push_back({"ssdo:camera", frame.camera.source});
     wo.metadata.push_back({"ssdo:preset", report.preset});
     wo.metadata.push_back({"ssdo:environment", opt.env_file.empty() ? "constant" : opt.env_file});
+    wo.metadata.push_back({"ssdo:colorconfig", color.pipeline.config_path()});
+    wo.metadata.push_back({"ssdo:colorspaces", "aov=" + color.aov + " working=" + color.working +
+                                                   " output=" + color.output});
+    // The preview is made from the working-space result, through the display.
+    if (!job.preview.empty())
+        if (auto st = ssdo::write_preview(job.preview, result, preview_layer(opt, result), opt.preview_exposure,
+                                          &color.pipeline, color.working);
+            !st)
+            return failed(job.preview, st);
+    if (color.output != color.working)
+        if (auto st = ssdo::convert_result_colors(result, color.pipeline, color.working, color.output, nthreads); !st)
+            return failed(job.out, st);
     if (auto st = ssdo::write_result(job.out, result, job.in, wo); !st)
         return failed(job.out, st);
-    if (!job.preview.empty())
-        if (auto st = ssdo::write_preview(job.preview, result, preview_layer(opt, result), opt.preview_exposure); !st)
-            return failed(job.preview, st);
     o.seconds = seconds_since(t0);
     o.pixels = (long long)frame.pixels();
     if (opt.verbosity >= 2)
@@ -207,9 +249,14 @@ int run_estimate(const Options& opt)
         std::fprintf(stderr, "ssdo: error: %s\n", error.c_str());
         return 2;
     }
+    ColorSetup color;
+    if (auto st = make_color(opt, color); !st) {
+        std::fprintf(stderr, "ssdo: error: %s\n", st.message().c_str());
+        return 2;
+    }
     // The environment is immutable and shared by every frame and thread.
     ssdo::Environment env;
-    if (auto st = make_environment(opt, env); !st)
+    if (auto st = make_environment(opt, color, env); !st)
         return fail(opt.env_file, st);
 
     const int njobs = int(jobs.size());
@@ -223,7 +270,7 @@ int run_estimate(const Options& opt)
     auto lane = [&]() {
         for (int k; (k = next.fetch_add(1)) < njobs;) {
             try {
-                outcomes[size_t(k)] = process_frame(opt, env, jobs[size_t(k)], per_frame);
+                outcomes[size_t(k)] = process_frame(opt, env, color, jobs[size_t(k)], per_frame);
             } catch (const std::exception& e) {  // keep the other frames going whatever happens
                 outcomes[size_t(k)].kind = FrameOutcome::Failed;
                 outcomes[size_t(k)].message = jobs[size_t(k)].in + ": " + e.what();

@@ -33,6 +33,12 @@ struct Options {
     float env_color[3] = {1, 1, 1};
     std::string env_up = "y";
     float env_rotate = 0;
+    // colour management (OCIO)
+    std::string color_config;                 // --colorconfig ("" = $OCIO, else the bundled config)
+    std::string env_colorspace;               // "" = from the file (metadata, else by type)
+    std::string aov_colorspace = "scene_linear";
+    std::string working_space = "scene_linear";
+    std::string output_colorspace;            // "" = the working space
     // previews
     std::string preview;
     std::string preview_layer = "auto";

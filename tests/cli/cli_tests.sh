@@ -355,5 +355,89 @@ PYEOF
   true
 }
 
+color_data_channels_untouched() {
+  small_scene spheres 64x48
+  "$SSDO" "$T/aovs.exr" -o "$T/lin.exr" -q || fail "lin"
+  "$SSDO" "$T/aovs.exr" -o "$T/acescg.exr" --aov-colorspace srgb_texture --working-space ACEScg --output-colorspace ACEScg -q || fail "acescg"
+  $PY - "$T/aovs.exr" "$T/lin.exr" "$T/acescg.exr" <<'PYEOF' || fail "data channels changed"
+import sys, OpenImageIO as oiio, numpy as np
+def load(p):
+    i = oiio.ImageInput.open(p); n = list(i.spec().channelnames); return n, i.read_image("float")
+n0, a = load(sys.argv[1]); n1, b = load(sys.argv[2]); n2, c = load(sys.argv[3])
+for ch in ["P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "Z", "A", "albedo.R", "direct.G"]:
+    x = a[..., n0.index(ch)]
+    for n, img in ((n1, b), (n2, c)):
+        # pass-through channels are copied bit for bit, whatever the colour options
+        assert np.array_equal(x.view(np.uint32), img[..., n.index(ch)].view(np.uint32)), ch
+# SSAO is data: colour options cannot change it
+assert np.array_equal(b[..., n1.index("SSAO.Y")], c[..., n2.index("SSAO.Y")])
+PYEOF
+}
+
+color_acescg_output_matches_matrix() {
+  small_scene cornell 48x36
+  "$SSDO" "$T/aovs.exr" -o "$T/lin.exr" -q || fail "lin"
+  "$SSDO" "$T/aovs.exr" -o "$T/ap1.exr" --output-colorspace ACEScg -q || fail "ap1"
+  $PY - "$T/lin.exr" "$T/ap1.exr" <<'PYEOF' || fail "ACEScg output is not the published matrix times the linear output"
+import sys, OpenImageIO as oiio, numpy as np
+def layer(p, l):
+    i = oiio.ImageInput.open(p); n = list(i.spec().channelnames); px = i.read_image("float")
+    return np.stack([px[..., n.index(l + "." + c)] for c in "RGB"], -1)
+# Rec.709 -> ACES AP1 (Bradford D65 -> ACES white), as in the ACES 1.3 OCIO configs.
+M = np.array([[0.613097, 0.339523, 0.047379], [0.070194, 0.916354, 0.013452], [0.020616, 0.109570, 0.869815]])
+for l in ["SSDO_direct", "SSDO_indirect", "SSDO_beauty"]:
+    lin, ap1 = layer(sys.argv[1], l), layer(sys.argv[2], l)
+    want = lin @ M.T
+    # 1e-4 relative: the matrix above is printed to 6 digits
+    assert np.allclose(ap1, want, rtol=1e-4, atol=1e-6), (l, np.abs(ap1 - want).max())
+PYEOF
+}
+
+color_srgb_env_equals_linearised_float() {
+  small_scene spheres 64x48
+  $PY - "$T/env8.png" "$T/envf.exr" <<'PYEOF' || fail "could not write env maps"
+import sys, OpenImageIO as oiio, numpy as np
+H, W = 32, 64
+v, u = np.mgrid[0:H, 0:W] + 0.5
+code = np.stack([u / W, v / H, 0.5 + 0 * u], -1)                    # smooth sRGB-encoded ramps
+code8 = np.round(code * 255).astype(np.uint8)
+c = code8.astype(np.float64) / 255
+lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)  # sRGB EOTF
+for path, data, fmt in ((sys.argv[1], code8, "uint8"), (sys.argv[2], lin, "float")):
+    out = oiio.ImageOutput.create(path); out.open(path, oiio.ImageSpec(W, H, 3, fmt)); out.write_image(data); out.close()
+PYEOF
+  "$SSDO" "$T/aovs.exr" -o "$T/e8.exr" --env "$T/env8.png" --effects ao,direct -q || fail "8-bit env"
+  "$SSDO" "$T/aovs.exr" -o "$T/ef.exr" --env "$T/envf.exr" --effects ao,direct -q || fail "float env"
+  $PY - "$T/e8.exr" "$T/ef.exr" <<'PYEOF' || fail "8-bit sRGB env differs from its linearised float version"
+import sys, OpenImageIO as oiio, numpy as np
+def d(p):
+    i = oiio.ImageInput.open(p); n = list(i.spec().channelnames); px = i.read_image("float")
+    return np.stack([px[..., n.index("SSDO_direct." + c)] for c in "RGB"], -1)
+a, b = d(sys.argv[1]), d(sys.argv[2])
+# The float map holds exactly the EOTF of the 8-bit codes, so only float rounding of the
+# OCIO curve vs numpy's remains: 1e-5 relative.
+assert np.allclose(a, b, rtol=1e-5, atol=1e-6), np.abs(a - b).max()
+PYEOF
+}
+
+color_unknown_space_lists_names() {
+  small_scene cornell 16x12
+  err=$("$SSDO" "$T/aovs.exr" -o "$T/o.exr" --output-colorspace nope 2>&1); rc=$?
+  [ $rc -eq 2 ] || fail "expected exit 2, got $rc"
+  grep -q "nope" <<<"$err" && grep -q "ACEScg" <<<"$err" && grep -q "lin_rec709" <<<"$err" || fail "no list of names: $err"
+}
+
+color_config_from_env_and_flag() {
+  small_scene cornell 16x12
+  # a copy of the bundled config under another name stands in for a studio config
+  cp "$(cd "$(dirname "$0")/../.." && pwd)/ocio/config.ocio" "$T/studio.ocio"
+  OCIO="$T/studio.ocio" "$SSDO" "$T/aovs.exr" -o "$T/o1.exr" -q || fail "OCIO= run"
+  "$SSDO" "$T/aovs.exr" -o "$T/o2.exr" --colorconfig "$T/studio.ocio" -q || fail "--colorconfig run"
+  for f in o1 o2; do
+    $PY -c "import sys, OpenImageIO as o; s=o.ImageInput.open(sys.argv[1]).spec(); assert s.get_string_attribute('ssdo:colorconfig').endswith('studio.ocio'), s.get_string_attribute('ssdo:colorconfig')" "$T/$f.exr" || fail "$f did not use the given config"
+  done
+  OCIO="$T/missing.ocio" "$SSDO" "$T/aovs.exr" -o "$T/o3.exr" -q 2>/dev/null; [ $? -ne 0 ] || fail "a missing \$OCIO config must fail"
+}
+
 "$case_name"
 echo "PASS: $case_name"

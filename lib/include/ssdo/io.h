@@ -17,6 +17,8 @@
 
 namespace ssdo {
 
+class ColorPipeline;
+
 /// How the AOVs of a file were found (what `ssdo inspect` prints).
 struct AovReport {
     std::string preset;                   ///< preset name used ("generic", ...)
@@ -135,11 +137,14 @@ struct WriteOptions {
 Status write_result(const std::string& output_path, const Result& result, const std::string& input_path,
                     const WriteOptions& options = {});
 
-/// Writes an 8-bit sRGB preview PNG of one layer ("SSAO", "SSDO_direct", "SSDO_indirect",
-/// "SSDO_beauty") — atomically, like write_result(). Colour layers are tone-mapped by
-/// exposure `exposure` (stops) and the sRGB transfer function.
+/// Writes an 8-bit preview PNG of one layer ("SSAO", "SSDO_direct", "SSDO_indirect",
+/// "SSDO_beauty", "SSDO_bent") — atomically, like write_result(). Colour layers are
+/// scaled by 2^exposure and shown through `color`'s default display and view (from
+/// `working_space`), or through the plain sRGB transfer function when `color` is null.
+/// SSAO and SSDO_bent are data and are shown as they are.
 Status write_preview(const std::string& png_path, const Result& result, const std::string& layer,
-                     float exposure = 0.0f);
+                     float exposure = 0.0f, const ColorPipeline* color = nullptr,
+                     const std::string& working_space = "scene_linear");
 
 /// Writes `bytes` of content through a temp file in the same folder and renames it
 /// onto `path`. Used by every writer of ssdo.

@@ -4,6 +4,7 @@
 // a failed read of the pass-through input never leaves a half-written file under the
 // target's name (and never destroys a previous good one).
 
+#include <ssdo/color.h>
 #include <ssdo/io.h>
 #include <ssdo/version.h>
 
@@ -308,7 +309,7 @@ float srgb_oetf(float v)
 }
 
 Status write_preview_impl(const std::string& png_path, const Result& result, const std::string& layer,
-                          float exposure)
+                          float exposure, const ColorPipeline* color, const std::string& working_space)
 {
     if (Status s = check_result(result); !s)
         return s.with_context(png_path);
@@ -334,12 +335,25 @@ Status write_preview_impl(const std::string& png_path, const Result& result, con
     const size_t n = size_t(result.width) * size_t(result.height);
     std::vector<unsigned char> px(n * size_t(nc));
     const float gain = std::exp2(exposure);
+    const bool is_colour = layer != "SSAO" && layer != "SSDO_bent";
+    std::vector<float> shown;
+    if (is_colour && color && color->valid()) {
+        // Through the config's display and view, as a compositor would look at it.
+        shown = *data;
+        for (float& v : shown)
+            v = std::isfinite(v) ? v * gain : 0.0f;
+        if (Status st = color->to_display(shown, working_space); !st)
+            return st.with_context(png_path);
+        data = &shown;
+    }
     for (size_t i = 0; i < n * size_t(nc); ++i) {
         float v = (*data)[i];
         if (layer == "SSAO")
             v = std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f;  // visibility: data, shown as is
         else if (layer == "SSDO_bent")
             v = std::isfinite(v) ? std::clamp(v * 0.5f + 0.5f, 0.0f, 1.0f) : 0.0f;
+        else if (!shown.empty())
+            v = std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f;
         else
             v = srgb_oetf(std::isfinite(v) ? v * gain : 0.0f);
         px[i] = static_cast<unsigned char>(std::lround(v * 255.0f));
@@ -398,9 +412,11 @@ Status write_result(const std::string& output_path, const Result& result, const 
     return guarded(output_path, [&] { return write_result_impl(output_path, result, input_path, options); });
 }
 
-Status write_preview(const std::string& png_path, const Result& result, const std::string& layer, float exposure)
+Status write_preview(const std::string& png_path, const Result& result, const std::string& layer, float exposure,
+                     const ColorPipeline* color, const std::string& working_space)
 {
-    return guarded(png_path, [&] { return write_preview_impl(png_path, result, layer, exposure); });
+    return guarded(png_path,
+                   [&] { return write_preview_impl(png_path, result, layer, exposure, color, working_space); });
 }
 
 Status write_file_atomically(const std::string& path, const std::string& bytes)
