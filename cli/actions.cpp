@@ -176,12 +176,12 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     if (auto st = ssdo::compute(result, frame, env, opt.settings, nthreads, &counters); !st)
         return failed(job.in, st);
     ssdo::WriteOptions wo = opt.write;
-    wo.metadata.push_back({"ssdo:settings", opt.settings.to_string()});
-    wo.metadata.push_back({"ssdo:camera", frame.camera.source});
-    wo.metadata.push_back({"ssdo:preset", report.preset});
-    wo.metadata.push_back({"ssdo:environment", opt.env_file.empty() ? "constant" : opt.env_file});
-    wo.metadata.push_back({"ssdo:colorconfig", color.pipeline.config_path()});
-    wo.metadata.push_back({"ssdo:colorspaces", "aov=" + color.aov + " working=" + color.working +
+    wo.metadata.push_back({"ssdo/settings", opt.settings.to_string()});
+    wo.metadata.push_back({"ssdo/camera", frame.camera.source});
+    wo.metadata.push_back({"ssdo/preset", report.preset});
+    wo.metadata.push_back({"ssdo/environment", opt.env_file.empty() ? "constant" : opt.env_file});
+    wo.metadata.push_back({"ssdo/colorconfig", color.pipeline.config_path()});
+    wo.metadata.push_back({"ssdo/colorspaces", "aov=" + color.aov + " working=" + color.working +
                                                    " output=" + color.output});
     // The preview is made from the working-space result, through the display.
     if (!job.preview.empty())

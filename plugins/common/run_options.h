@@ -44,10 +44,10 @@ struct RunOptions {
     std::vector<std::pair<std::string, std::string>> metadata(const ssdo::Frame& frame,
                                                               const std::string& preset) const
     {
-        return {{"ssdo:settings", settings.to_string()},
-                {"ssdo:camera", frame.camera.source},
-                {"ssdo:preset", preset},
-                {"ssdo:environment", env_file.empty() ? "constant" : env_file}};
+        return {{"ssdo/settings", settings.to_string()},
+                {"ssdo/camera", frame.camera.source},
+                {"ssdo/preset", preset},
+                {"ssdo/environment", env_file.empty() ? "constant" : env_file}};
     }
 };
 

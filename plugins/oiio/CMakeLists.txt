@@ -2,9 +2,9 @@
 # Hosts find it through OIIO_LIBRARY_PATH (a folder holding <fmt>.imageio.so files).
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 
-# The format name is both the file name stem and the prefix of the exported symbols. OIIO
-# also treats "<format>:" metadata as private to that format: with a plugin named "ssdo"
-# on OIIO_LIBRARY_PATH, OIIO's writers drop every "ssdo:*" attribute (see README.md).
+# The format name is both the file name stem and the prefix of the exported symbols. (OIIO
+# treats "<format>:" metadata as private to that format, so ssdo's own metadata is named
+# "ssdo/…" and survives with this plugin loaded; see README.md.)
 set(SSDO_OIIO_FORMAT_NAME ssdo CACHE STRING "Format name of the OIIO plugin (<name>.imageio.so)")
 if(NOT SSDO_OIIO_FORMAT_NAME MATCHES "^[a-z][a-z0-9_]*$")
   message(FATAL_ERROR "SSDO_OIIO_FORMAT_NAME must be a lower-case identifier, got '${SSDO_OIIO_FORMAT_NAME}'")

@@ -14,7 +14,7 @@
 // Paths are relative to the recipe's folder. Opening the recipe runs ssdo (read_frame →
 // compute) and presents one float image: the source's first-part channels (unless
 // "pass_through": false) followed by the SSDO layers, named as the CLI names them, with
-// the source's data / display windows and metadata plus "ssdo:version", "ssdo:settings".
+// the source's data / display windows and metadata plus "ssdo/version", "ssdo/settings".
 // Any host reading images through OIIO (oiiotool, iv, an ImageCache, a texture system)
 // then sees the SSDO result of the shot without a separate baking step.
 //
@@ -39,10 +39,10 @@
 #include <vector>
 
 // The format name is the plugin's file name stem and the prefix of its exported symbols
-// (OIIO_PLUGIN_VERSION check, creator, extension list). CMake sets it
-// (SSDO_OIIO_FORMAT_NAME) because OIIO gives a format name a second meaning: every
-// "<format>:" metadata prefix is taken as that format's private namespace, and the other
-// writers (OpenEXR included) drop such attributes. See plugins/oiio/README.md.
+// (OIIO_PLUGIN_VERSION check, creator, extension list); CMake sets it
+// (SSDO_OIIO_FORMAT_NAME, default "ssdo"). OIIO takes a "<format>:" metadata prefix for
+// that format's private namespace and other writers drop such attributes, which is why
+// ssdo's metadata is named "ssdo/…". See plugins/oiio/README.md.
 #ifndef SSDO_OIIO_FORMAT
 #define SSDO_OIIO_FORMAT ssdo
 #endif
@@ -84,7 +84,7 @@ bool storage_attribute(const std::string& name)
 {
     const std::string l = lower(name);
     return l.compare(0, 5, "oiio:") == 0 || l.compare(0, 8, "openexr:") == 0 || l == "compression" || l == "name" ||
-           l == "type" || l == "version" || l == "chunkcount" || l == "tiles" || l.compare(0, 5, "ssdo:") == 0;
+           l == "type" || l == "version" || l == "chunkcount" || l == "tiles" || l.compare(0, 5, "ssdo/") == 0;
 }
 
 std::string oiio_error(const std::string& own)
@@ -449,11 +449,11 @@ private:
         for (const auto& a : ispec.extra_attribs)
             if (!storage_attribute(a.name().string()))
                 spec.extra_attribs.push_back(a);
-        spec.attribute("ssdo:version", ssdo::version());
+        spec.attribute("ssdo/version", ssdo::version());
         for (const auto& kv : metadata)
             spec.attribute(kv.first, kv.second);
-        spec.attribute("ssdo:source", recipe.source);
-        spec.attribute("ssdo:recipe", name);
+        spec.attribute("ssdo/source", recipe.source);
+        spec.attribute("ssdo/recipe", name);
 
         const size_t W = size_t(spec.width), H = size_t(spec.height), nout = size_t(spec.nchannels);
         pixels_.assign(W * H * nout, 0.0f);

@@ -11,12 +11,10 @@ fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 ok() { echo "ok: $*"; }
 export OIIO_LIBRARY_PATH=$plugdir
-# The CLI runs without the plugin on its path: with a format named "ssdo" loaded, OIIO's
-# EXR writer would drop the "ssdo:*" metadata the comparison checks (README.md).
-run_cli() { env -u OIIO_LIBRARY_PATH "$cli" "$@"; }
-# oiiotool's output keeps the reader's "ssdo:*" metadata only when the format has another name.
+# The CLI runs with the plugin on its path too: ssdo's metadata is named "ssdo/…", not
+# "ssdo:…", which OIIO would take for this format's own and drop in other writers.
+run_cli() { "$cli" "$@"; }
 file_meta=--metadata
-[ "$format" = ssdo ] && file_meta=
 
 # 1. The example recipe, read by oiiotool from another working directory, equals the
 #    CLI run with the same settings: SSDO channels and pass-through bit-identical.
@@ -29,7 +27,7 @@ run_cli -q --radius 0.5 --samples 32 --interleave 2 --line 4 --effects ao,direct
 if [ -f "$tmp/out.exr" ] && [ -f "$tmp/cli.exr" ]; then
   "$py" "$compare" $file_meta "$tmp/out.exr" "$tmp/cli.exr" && ok "oiiotool recipe == CLI" || fail "oiiotool recipe != CLI"
   # The image the reader presents (read in-process through OIIO, no writer in between):
-  # pixels and the ssdo:version / ssdo:settings metadata equal the CLI's output.
+  # pixels and the ssdo/version / ssdo/settings metadata equal the CLI's output.
   ( cd "$tmp/elsewhere" && "$py" "$compare" --metadata "$example/example.ssdo" "$tmp/cli.exr" ) \
     && ok "reader image + metadata == CLI" || fail "reader image/metadata != CLI"
 fi
@@ -80,7 +78,7 @@ PY
 
 # 4. oiiotool --info sees the recipe's channels and metadata.
 info=$("$oiiotool" --info -v "$example/example.ssdo" 2>&1)
-echo "$info" | grep -q "SSDO_beauty.B" && echo "$info" | grep -q "ssdo:settings" \
+echo "$info" | grep -q "SSDO_beauty.B" && echo "$info" | grep -q "ssdo/settings" \
   && ok "oiiotool --info" || { echo "$info"; fail "oiiotool --info"; }
 
 # 5. Broken recipes: non-zero exit, and the message names the recipe and the problem.

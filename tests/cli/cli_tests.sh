@@ -61,7 +61,7 @@ new = [i for i, n in enumerate(names) if n.startswith("SSAO") or n.startswith("S
 assert np.isfinite(px[..., new]).all()   # pass-through Z keeps the renderer's inf sky
 assert ao.min() >= 0 and ao.max() <= 1
 assert ao.min() < 0.9, "no occlusion at all on the spheres scene"
-assert spec.get_string_attribute("ssdo:version") != ""
+assert spec.get_string_attribute("ssdo/version") != ""
 PYEOF
 }
 
@@ -434,7 +434,7 @@ color_config_from_env_and_flag() {
   OCIO="$T/studio.ocio" "$SSDO" "$T/aovs.exr" -o "$T/o1.exr" -q || fail "OCIO= run"
   "$SSDO" "$T/aovs.exr" -o "$T/o2.exr" --colorconfig "$T/studio.ocio" -q || fail "--colorconfig run"
   for f in o1 o2; do
-    $PY -c "import sys, OpenImageIO as o; s=o.ImageInput.open(sys.argv[1]).spec(); assert s.get_string_attribute('ssdo:colorconfig').endswith('studio.ocio'), s.get_string_attribute('ssdo:colorconfig')" "$T/$f.exr" || fail "$f did not use the given config"
+    $PY -c "import sys, OpenImageIO as o; s=o.ImageInput.open(sys.argv[1]).spec(); assert s.get_string_attribute('ssdo/colorconfig').endswith('studio.ocio'), s.get_string_attribute('ssdo/colorconfig')" "$T/$f.exr" || fail "$f did not use the given config"
   done
   OCIO="$T/missing.ocio" "$SSDO" "$T/aovs.exr" -o "$T/o3.exr" -q 2>/dev/null; [ $? -ne 0 ] || fail "a missing \$OCIO config must fail"
 }

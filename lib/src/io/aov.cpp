@@ -130,7 +130,7 @@ std::vector<Preset> build_presets()
              "direct diffuse radiance, albedo included"},
             {Role::Alpha, {{"", {"A"}}, {"", {"alpha"}}}, false, Space::Value, Encoding::Raw, "coverage"},
         },
-        {"ssdo:scene"},
+        {"ssdo/scene"},
         {"ssdo"},
         "Z = inf (or 0, >= 1e10, NaN), P = N = 0, A = 0",
         "worldToCamera + worldToNDC header attributes; else fitted from P",

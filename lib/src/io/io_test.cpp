@@ -878,7 +878,7 @@ TEST(IoWrite, ResultCarriesInputChannelsAndLayers)
     const ssdo::Result res = make_result(26, 20, true);
     ssdo::WriteOptions o;
     o.half = true;
-    o.metadata = {{"ssdo:settings", "samples=16"}};
+    o.metadata = {{"ssdo/settings", "samples=16"}};
     ssdo::Status s = ssdo::write_result(out_path, res, in_path, o);
     ASSERT_TRUE(s) << s.message();
     EXPECT_TRUE(temp_leftovers(dir.path()).empty());
@@ -901,8 +901,8 @@ TEST(IoWrite, ResultCarriesInputChannelsAndLayers)
     EXPECT_EQ(spec.y, 3);
     EXPECT_EQ(spec.full_width, 40);
     EXPECT_EQ(spec.full_height, 30);
-    EXPECT_EQ(spec.get_string_attribute("ssdo:version"), SSDO_VERSION_STRING);
-    EXPECT_EQ(spec.get_string_attribute("ssdo:settings"), "samples=16");
+    EXPECT_EQ(spec.get_string_attribute("ssdo/version"), SSDO_VERSION_STRING);
+    EXPECT_EQ(spec.get_string_attribute("ssdo/settings"), "samples=16");
     EXPECT_NE(spec.find_attribute("worldToCamera"), nullptr);  // camera metadata passes through
     int ao = -1, px = -1;
     for (int c = 0; c < spec.nchannels; ++c) {

@@ -159,7 +159,7 @@ bool storage_attribute(const std::string& name)
     const std::string l = lower(name);
     return l.compare(0, 5, "oiio:") == 0 || l.compare(0, 8, "openexr:") == 0 || l == "compression" ||
            l == "name" || l == "type" || l == "version" || l == "chunkcount" || l == "tiles" ||
-           l.compare(0, 5, "ssdo:") == 0;
+           l.compare(0, 5, "ssdo/") == 0;
 }
 
 Status write_result_impl(const std::string& out_path, const Result& result, const std::string& in_path,
@@ -232,7 +232,7 @@ Status write_result_impl(const std::string& out_path, const Result& result, cons
     os.alpha_channel = -1;
     os.z_channel = -1;
     os.attribute("compression", opt.compression);
-    os.attribute("ssdo:version", SSDO_VERSION_STRING);
+    os.attribute("ssdo/version", SSDO_VERSION_STRING);
     for (const auto& kv : opt.metadata)
         os.attribute(kv.first, kv.second);
 

@@ -105,8 +105,8 @@ OIIO::ImageSpec scene_spec(const SceneRender& render, const Scene& scene)
     const M44f w2c = exr_world_to_camera(scene.camera), w2ndc = exr_world_to_ndc(scene.camera);
     spec.attribute("worldToCamera", OIIO::TypeMatrix44, w2c.data());
     spec.attribute("worldToNDC", OIIO::TypeMatrix44, w2ndc.data());
-    spec.attribute("ssdo:scene", scene.name);
-    spec.attribute("ssdo:sun", sun_attribute(scene));
+    spec.attribute("ssdo/scene", scene.name);
+    spec.attribute("ssdo/sun", sun_attribute(scene));
     return spec;
 }
 

@@ -305,8 +305,8 @@ TEST(SceneExr, RoundTripKeepsChannelsAndCamera)
                                         "direct.R", "direct.G", "direct.B", "A"};
     EXPECT_EQ(std::set<std::string>(spec.channelnames.begin(), spec.channelnames.end()), want);
     EXPECT_EQ(spec.get_string_attribute("compression"), "zip");
-    EXPECT_EQ(spec.get_string_attribute("ssdo:scene"), "spheres");
-    EXPECT_EQ(std::string(spec.get_string_attribute("ssdo:sun")).rfind("direction ", 0), 0u);
+    EXPECT_EQ(spec.get_string_attribute("ssdo/scene"), "spheres");
+    EXPECT_EQ(std::string(spec.get_string_attribute("ssdo/sun")).rfind("direction ", 0), 0u);
 
     const OIIO::ParamValue* w2c = spec.find_attribute("worldToCamera", OIIO::TypeMatrix44, true);
     const OIIO::ParamValue* w2n = spec.find_attribute("worldToNDC", OIIO::TypeMatrix44, true);

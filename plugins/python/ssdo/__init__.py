@@ -56,7 +56,7 @@ def compute_imagebuf(imagebuf, **settings):
     camera, exactly as for process_file) and returns a new ImageBuf with the input's
     channels followed by the SSDO layers (SSAO.Y, SSDO_direct.RGB, SSDO_indirect.RGB,
     SSDO_beauty.RGB[, SSDO_bent.XYZ]), float pixels, the input's windows and metadata plus
-    ssdo:version / ssdo:settings. Keywords: those of process_file (pass_through=False
+    ssdo/version / ssdo/settings. Keywords: those of process_file (pass_through=False
     leaves out the input's channels; half=True rounds the new layers to half).
 
     The ImageBuf goes through a private temporary EXR (removed before returning), so the

@@ -92,8 +92,8 @@ class TestImageBuf(Base):
         in_spec, inp = imagebuf_channels(oiio.ImageBuf(self.aovs))
         self.assertEqual(list(spec.channelnames[: in_spec.nchannels]), list(in_spec.channelnames))
         self.assertBitIdentical(got, inp, list(in_spec.channelnames))
-        self.assertEqual(spec.getattribute("ssdo:settings"), self.cli_spec.getattribute("ssdo:settings"))
-        self.assertEqual(spec.getattribute("ssdo:version"), ssdo.__version__)
+        self.assertEqual(spec.getattribute("ssdo/settings"), self.cli_spec.getattribute("ssdo/settings"))
+        self.assertEqual(spec.getattribute("ssdo/version"), ssdo.__version__)
         self.assertIsNotNone(spec.getattribute("worldToCamera"))
         self.assertEqual((spec.x, spec.y, spec.full_width, spec.full_height), (0, 0, 48, 36))
         # written out, it is a normal EXR again
@@ -125,7 +125,7 @@ class TestImageBuf(Base):
         out = ssdo.compute_imagebuf(oiio.ImageBuf(self.aovs), settings=s, pass_through=False)
         spec, got = imagebuf_channels(out)
         self.assertEqual(list(spec.channelnames), ["SSAO.Y"])
-        self.assertEqual(spec.getattribute("ssdo:settings"), s.to_string())
+        self.assertEqual(spec.getattribute("ssdo/settings"), s.to_string())
 
     def test_imagebuf_missing_normal_names_the_role(self):
         ib = oiio.ImageBuf(self.aovs)
@@ -156,7 +156,7 @@ class TestProcessFile(Base):
         spec, got = read_exr(out)
         self.assertEqual(sorted(got), sorted(self.cli))
         self.assertBitIdentical(got, self.cli, sorted(got))
-        self.assertEqual(spec.getattribute("ssdo:settings"), self.cli_spec.getattribute("ssdo:settings"))
+        self.assertEqual(spec.getattribute("ssdo/settings"), self.cli_spec.getattribute("ssdo/settings"))
 
     def test_process_file_errors(self):
         with self.assertRaises(ssdo.Error) as cm:
