@@ -26,13 +26,25 @@ struct Counters {
     std::uint64_t samples = 0;           ///< hemisphere samples taken
     std::uint64_t depth_tests = 0;       ///< depth-buffer look-ups (samples × line steps)
     std::uint64_t env_lookups = 0;       ///< environment look-ups
+    std::uint64_t rays = 0;              ///< visibility rays cast against Occluders (peel.h)
 };
+
+class Occluders;  // peel.h
 
 /// Estimates SSAO / SSDO_direct / SSDO_indirect (as enabled in `settings.effects`)
 /// for every pixel of `frame` into `dst`. Effects whose inputs are missing are
 /// skipped (SSDO_indirect needs `direct`; SSDO_beauty needs `albedo`).
 Status compute(Result& dst, const Frame& frame, const Environment& env, const Settings& settings,
                int nthreads = 0, Counters* counters = nullptr);
+
+/// As above, with the depth-peel correction (peel.h): each sample's visibility is a ray
+/// cast from the pixel's point along ω up to settings.radius against `occluders`
+/// (built for this frame: same data window and camera) instead of the depth-buffer line
+/// test; line_steps and range_check then do not apply (the occluders' thickness model
+/// does), and a bounce sender is the hit point where the first layer shows it, nothing
+/// where it is hidden. Fails when `occluders` is empty or was built for another frame.
+Status compute(Result& dst, const Frame& frame, const Environment& env, const Settings& settings,
+               const Occluders& occluders, int nthreads = 0, Counters* counters = nullptr);
 
 /// The multibounce AO fit of Jimenez et al. 2016, eq. 10:
 /// f(x) = max(x, ((x·a + b)·x + c)·x), a = 2.0404ρ − 0.3324, b = −4.7951ρ + 0.6417,

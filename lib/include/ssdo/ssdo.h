@@ -10,6 +10,7 @@
 #include <ssdo/env.h>
 #include <ssdo/frame.h>
 #include <ssdo/io.h>
+#include <ssdo/peel.h>
 #include <ssdo/plan.h>
 #include <ssdo/reference.h>
 #include <ssdo/scene.h>

@@ -3,10 +3,13 @@
 // Illumination in Image Space" (I3D 2009): SSAO, directional occlusion (sec. 3.1) and
 // one indirect bounce (sec. 3.2), with interleaved sampling and samples on a line.
 #include <ssdo/compute.h>
+#include <ssdo/peel.h>
 
 #include "core/parallel.h"
 #include "estimate/sampling.h"
 #include "filter/blur.h"
+#include "peel/ray_visibility.h"
+#include "scene/ray_mesh.h"
 
 #include <glm/glm.hpp>
 
@@ -15,6 +18,7 @@
 #include <cmath>
 #include <exception>
 #include <new>
+#include <optional>
 
 namespace ssdo {
 
@@ -37,7 +41,8 @@ constexpr float kPi = 3.14159265358979323846f;
 // What one hemisphere sample found.
 struct SampleHit {
     bool occluded = false;
-    size_t sender = 0;  // pixel index of the occluder (valid when occluded)
+    size_t sender = 0;  // pixel index of the occluder (valid when occluded), or detail::kHiddenSender
+    glm::vec3 hit{0.0f};  // ray-cast visibility only: the hit point, the sender's position
 };
 
 // Everything the per-pixel loop reads, resolved once per call.
@@ -57,6 +62,7 @@ struct Context {
     bool ortho;
     float fx, fy, cx, cy, width_f, height_f;
     std::vector<glm::vec3> pattern;  // M² interleaved sets × spp local directions (z = normal)
+    const detail::RayVisibility* rays = nullptr;  // set: ray casts against Occluders (peel.h)
 };
 
 // The depth test of one point Q on a sample segment (sec. 3.1: "a sample is occluded if
@@ -173,12 +179,18 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
     const glm::vec3* pat = &cx.pattern[size_t(set) * size_t(cx.spp)];
     int open = 0;
     glm::vec3 bent(0.0f), dir_sum(0.0f), ind_sum(0.0f);
-    std::uint64_t tests = 0, lookups = 0;
+    std::uint64_t tests = 0, lookups = 0, rays = 0;
     for (int k = 0; k < cx.spp; ++k) {
         const glm::vec3& l = pat[k];
         const glm::vec3 w = l.x * T + l.y * B + l.z * N;
         float jitter = hash_to_unit(hash_combine(ph, std::uint32_t(k)));
-        SampleHit h = test_direction(cx, P, w, jitter, tests);
+        SampleHit h;
+        if (cx.rays) {
+            ++rays;
+            h.occluded = cx.rays->trace(P, N, w, cx.want_indirect, h.sender, h.hit);
+        } else {
+            h = test_direction(cx, P, w, jitter, tests);
+        }
         if (!h.occluded) {
             ++open;
             bent += w;
@@ -194,12 +206,13 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
                 ++lookups;
                 dir_sum += glm::vec3(L[0], L[1], L[2]);
             }
-        } else if (cx.want_indirect) {
+        } else if (cx.want_indirect && h.sender != detail::kHiddenSender) {
             // Eq. (2): the occluder's pixel is a small area light of area A_s with that
             // pixel's direct radiance. Back-facing senders (cos θ_s ≤ 0) and senders
             // below the receiver's horizon (cos θ_r ≤ 0) give nothing.
             const size_t j = h.sender;
-            const glm::vec3 S(f.position[3 * j], f.position[3 * j + 1], f.position[3 * j + 2]);
+            const glm::vec3 S =
+                cx.rays ? h.hit : glm::vec3(f.position[3 * j], f.position[3 * j + 1], f.position[3 * j + 2]);
             const glm::vec3 NS(f.normal[3 * j], f.normal[3 * j + 1], f.normal[3 * j + 2]);
             glm::vec3 v = S - P;
             float d2 = glm::dot(v, v);
@@ -246,6 +259,7 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
     cnt.samples += std::uint64_t(cx.spp);
     cnt.depth_tests += tests;
     cnt.env_lookups += lookups;
+    cnt.rays += rays;
     cnt.pixels_estimated += 1;
 }
 
@@ -258,12 +272,20 @@ inline float clamp_finite(float v, float lo, float hi)
 }
 
 Status compute_impl(Result& dst, const Frame& frame, const Environment& env, const Settings& s, int nthreads,
-                    Counters* counters)
+                    Counters* counters, const Occluders* occluders)
 {
     if (Status st = s.validate(); !st)
         return st;
     if (Status st = frame.validate(); !st)
         return st;
+    detail::RayVisibility rays;
+    if (occluders) {
+        if (occluders->empty())
+            return Status::Error("peel: the occluders are empty (not built, or their build failed)");
+        if (!occluders->matches(frame))
+            return Status::Error("peel: the occluders were built for another frame (data window or camera differ)");
+        rays.init(frame, *occluders, s);
+    }
 
     Context cx{frame, s, env, false, false, false, false, false, {0, 0, 0}, 0, 0, 0, 0, 0, 0,
                false, 0, 0, 0, 0, 0, 0, {}};
@@ -286,6 +308,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.fx = float(frame.camera.fx), cx.fy = float(frame.camera.fy);
     cx.cx = float(frame.camera.cx - frame.origin_x), cx.cy = float(frame.camera.cy - frame.origin_y);
     cx.width_f = float(frame.width), cx.height_f = float(frame.height);
+    cx.rays = occluders ? &rays : nullptr;
 
     // Each pixel gets a whole stratified set of its own — a Hammersley set of spp points
     // (u1 = (k + ξ)/spp radial, u2 = radical inverse azimuthal) — so that its own estimate
@@ -318,6 +341,11 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     std::vector<Counters> tile_counts(size_t(tiles_x) * size_t(tiles_y));
     parallel_for_tiles(W, H, tile, nthreads, [&](const Tile& t) {
         Counters& cnt = tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)];
+        // Embree traversal slows down by orders of magnitude on denormals, and workers do
+        // not inherit the caller's FP mode; the plain path keeps its mode (and bits).
+        std::optional<detail::DenormalsGuard> guard;
+        if (cx.rays)
+            guard.emplace();
         for (int y = t.y0; y < t.y1; ++y)
             for (int x = t.x0; x < t.x1; ++x) {
                 size_t i = size_t(y) * size_t(W) + size_t(x);
@@ -398,6 +426,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
             total_count.samples += c.samples;
             total_count.depth_tests += c.depth_tests;
             total_count.env_lookups += c.env_lookups;
+            total_count.rays += c.rays;
         }
         *counters = total_count;
     }
@@ -410,7 +439,19 @@ Status compute(Result& dst, const Frame& frame, const Environment& env, const Se
                Counters* counters)
 {
     try {
-        return compute_impl(dst, frame, env, settings, nthreads, counters);
+        return compute_impl(dst, frame, env, settings, nthreads, counters, nullptr);
+    } catch (const std::bad_alloc&) {
+        return Status::Error("out of memory while estimating");
+    } catch (const std::exception& e) {
+        return Status::Error(std::string("estimation failed: ") + e.what());
+    }
+}
+
+Status compute(Result& dst, const Frame& frame, const Environment& env, const Settings& settings,
+               const Occluders& occluders, int nthreads, Counters* counters)
+{
+    try {
+        return compute_impl(dst, frame, env, settings, nthreads, counters, &occluders);
     } catch (const std::bad_alloc&) {
         return Status::Error("out of memory while estimating");
     } catch (const std::exception& e) {
