@@ -10,6 +10,6 @@ endif()
 
 
 # The accuracy-vs-time sweep (needs Embree for the references): accuracy/CMakeLists.txt.
-if(SSDO_WITH_EMBREE)
+if(SSDO_WITH_EMBREE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/accuracy/CMakeLists.txt)
   add_subdirectory(accuracy)
 endif()
