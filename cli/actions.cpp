@@ -137,7 +137,7 @@ private:
 };
 
 FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, const ColorSetup& color,
-                           const FrameJob& job, int nthreads)
+                           const ssdo::Mesh* mesh, const FrameJob& job, int nthreads)
 {
     namespace fs = std::filesystem;
     FrameOutcome o;
@@ -173,9 +173,46 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
             return failed(job.in, st);
     ssdo::Result result;
     ssdo::Counters counters;
-    if (auto st = ssdo::compute(result, frame, env, opt.settings, nthreads, &counters); !st)
-        return failed(job.in, st);
+    // Visibility: the depth buffer, or Embree against surfaces rebuilt from the depth
+    // layer (--peel layers) or the user's mesh (--peel mesh; auto = mesh when given).
+    const std::string peel = opt.peel == "auto" ? (mesh ? "mesh" : "off") : opt.peel;
+    std::string visibility = "depth buffer";
+    if (opt.reference) {
+        // Ground truth by brute force against the mesh. Its bounce needs the scene's light
+        // sources, which a mesh file does not carry: the reference gives AO and direct.
+        ssdo::Scene scene;
+        scene.name = opt.mesh;
+        scene.mesh = *mesh;
+        scene.camera = frame.camera;
+        ssdo::Settings s = opt.settings;
+        s.effects &= ~unsigned(ssdo::kEffectIndirect);
+        if (!s.effects)
+            s.effects = ssdo::kEffectAO;
+        ssdo::ReferenceOptions ro;
+        ro.samples = opt.reference_samples;
+        ro.seed = opt.settings.seed;
+        if (auto st = ssdo::reference_compute(result, frame, scene, env, s, ro, nthreads); !st)
+            return failed(job.in, st);
+        visibility = "reference: " + std::to_string(ro.samples) + " rays per pixel against " + opt.mesh;
+    } else if (peel == "off") {
+        if (auto st = ssdo::compute(result, frame, env, opt.settings, nthreads, &counters); !st)
+            return failed(job.in, st);
+    } else {
+        ssdo::PeelInputs in;
+        in.thickness = opt.peel_thickness;
+        if (peel == "mesh") {
+            in.first_layer = false;
+            in.mesh = mesh;
+        }
+        ssdo::Occluders occ;
+        if (auto st = ssdo::build_occluders(occ, frame, in, nthreads); !st)
+            return failed(job.in, st);
+        if (auto st = ssdo::compute(result, frame, env, opt.settings, occ, nthreads, &counters); !st)
+            return failed(job.in, st);
+        visibility = "peel " + peel + " (" + std::to_string(occ.triangles()) + " primitives)";
+    }
     ssdo::WriteOptions wo = opt.write;
+    wo.metadata.push_back({"ssdo/visibility", visibility});
     wo.metadata.push_back({"ssdo/settings", opt.settings.to_string()});
     wo.metadata.push_back({"ssdo/camera", frame.camera.source});
     wo.metadata.push_back({"ssdo/preset", report.preset});
@@ -258,6 +295,16 @@ int run_estimate(const Options& opt)
     ssdo::Environment env;
     if (auto st = make_environment(opt, color, env); !st)
         return fail(opt.env_file, st);
+    // The mesh is world space and shared by every frame (each frame brings its camera).
+    ssdo::Mesh mesh;
+    if (!opt.mesh.empty()) {
+        ssdo::MeshLoadInfo info;
+        if (auto st = ssdo::load_mesh(mesh, opt.mesh, &info); !st)
+            return fail(opt.mesh, st);
+        if (opt.verbosity >= 2)
+            std::printf("%s: %zu triangles (%zu non-finite and %zu degenerate dropped)\n", opt.mesh.c_str(),
+                        info.triangles, info.dropped_nonfinite, info.dropped_degenerate);
+    }
 
     const int njobs = int(jobs.size());
     const int lanes = std::max(1, std::min(opt.parallel_frames, njobs));
@@ -270,7 +317,8 @@ int run_estimate(const Options& opt)
     auto lane = [&]() {
         for (int k; (k = next.fetch_add(1)) < njobs;) {
             try {
-                outcomes[size_t(k)] = process_frame(opt, env, color, jobs[size_t(k)], per_frame);
+                outcomes[size_t(k)] = process_frame(opt, env, color, mesh.triangles() ? &mesh : nullptr,
+                                                    jobs[size_t(k)], per_frame);
             } catch (const std::exception& e) {  // keep the other frames going whatever happens
                 outcomes[size_t(k)].kind = FrameOutcome::Failed;
                 outcomes[size_t(k)].message = jobs[size_t(k)].in + ": " + e.what();
@@ -315,9 +363,9 @@ int run_scene(const Options& opt)
         return fail("", st.with_context("scene " + name));
     if (auto st = ssdo::write_scene_exr(opt.output, render, scene); !st)
         return fail(opt.output, st);
-    if (!opt.mesh_out.empty())
-        if (auto st = ssdo::write_obj(opt.mesh_out, scene.mesh); !st)
-            return fail(opt.mesh_out, st);
+    if (!opt.mesh.empty())
+        if (auto st = ssdo::write_obj(opt.mesh, scene.mesh); !st)
+            return fail(opt.mesh, st);
     if (opt.verbosity >= 1)
         std::printf("ssdo: scene %s -> %s (%dx%d, %zu triangles)\n", name.c_str(), opt.output.c_str(), render.width,
                     render.height, scene.mesh.triangles());

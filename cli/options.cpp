@@ -273,8 +273,33 @@ const std::vector<OptionDef>& table()
                  e = "--size must be between 1x1 and 16384x16384";
              return e;
          }},
-        {"--mesh", "OBJ", "", "also write the scene's geometry as OBJ (scene)",
-         [](Options& o, const std::string& v) { o.mesh_out = v; return std::string(); }},
+        {"--mesh", "FILE", "", "scene: also write the geometry as OBJ; run: the scene's world-space mesh "
+                               "(OBJ/PLY) for --peel mesh and --reference",
+         [](Options& o, const std::string& v) { o.mesh = v; return std::string(); }},
+        {"--peel", "off|layers|mesh|auto", "auto",
+         "Embree visibility: the depth layer rebuilt as surfaces, or --mesh; auto = mesh if given, else off",
+         [](Options& o, const std::string& v) {
+             if (v != "off" && v != "layers" && v != "mesh" && v != "auto")
+                 return std::string("--peel takes off, layers, mesh or auto, got '") + v + "'";
+             o.peel = v;
+             return std::string();
+         }},
+        {"--peel-thickness", "W", "0", "thickness of the rebuilt depth layer, world units (0 = a thin surface)",
+         [](Options& o, const std::string& v) {
+             auto e = parse_float(v, o.peel_thickness, "--peel-thickness");
+             if (e.empty() && o.peel_thickness < 0)
+                 e = "--peel-thickness must be ≥ 0";
+             return e;
+         }},
+        {"--reference", "", "off", "brute-force ray-traced AO and direct light against --mesh (ground truth)",
+         [](Options& o, const std::string&) { o.reference = true; return std::string(); }},
+        {"--reference-samples", "N", "256", "rays per pixel of --reference",
+         [](Options& o, const std::string& v) {
+             auto e = parse_int(v, o.reference_samples, "--reference-samples");
+             if (e.empty() && (o.reference_samples < 1 || o.reference_samples > 65536))
+                 e = "--reference-samples must be 1..65536";
+             return e;
+         }},
         {"-v", "", "", "verbose: print the AOV mapping, settings and counters",
          [](Options& o, const std::string&) { o.verbosity = 2; return std::string(); }},
         {"-q", "", "", "quiet: errors only",
@@ -377,6 +402,10 @@ bool parse_options(int argc, char** argv, Options& opt, std::string& error)
     }
     if (opt.read.use_camera_pose && !(opt.read.fallback_hfov > 0 || opt.read.fallback_ortho_width > 0)) {
         error = "--camera-matrix needs the intrinsics too: add --fov DEG or --ortho-width W";
+        return false;
+    }
+    if ((opt.reference || opt.peel == "mesh") && opt.command == "run" && opt.mesh.empty()) {
+        error = std::string(opt.reference ? "--reference" : "--peel mesh") + " needs --mesh FILE";
         return false;
     }
     if (auto st = opt.settings.validate(); !st) {

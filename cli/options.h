@@ -45,7 +45,12 @@ struct Options {
     float preview_exposure = 0;
     // scene command
     int width = 640, height = 480;
-    std::string mesh_out;
+    std::string mesh;          // scene: OBJ to write; run: world-space OBJ/PLY for --peel mesh / --reference
+    // depth peeling and the ray-traced reference (Embree)
+    std::string peel = "auto";  // off | layers | mesh | auto
+    float peel_thickness = 0;
+    bool reference = false;
+    int reference_samples = 256;
     bool help = false, version = false;
 };
 

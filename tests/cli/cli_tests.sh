@@ -439,5 +439,23 @@ color_config_from_env_and_flag() {
   OCIO="$T/missing.ocio" "$SSDO" "$T/aovs.exr" -o "$T/o3.exr" -q 2>/dev/null; [ $? -ne 0 ] || fail "a missing \$OCIO config must fail"
 }
 
+peel_and_reference_from_the_cli() {
+  "$SSDO" scene pillars --size 120x90 -o "$T/p.exr" --mesh "$T/p.obj" -q || fail scene
+  "$SSDO" "$T/p.exr" -o "$T/ref.exr" --reference --mesh "$T/p.obj" --effects ao -q || fail reference
+  "$SSDO" "$T/p.exr" -o "$T/off.exr" --peel off --effects ao -q || fail plain
+  "$SSDO" "$T/p.exr" -o "$T/mesh.exr" --peel mesh --mesh "$T/p.obj" --effects ao -q || fail "peel mesh"
+  "$SSDO" "$T/p.exr" -o "$T/x.exr" --reference -q 2>/dev/null; [ $? -eq 2 ] || fail "--reference without --mesh must be a usage error"
+  $PY - "$T/ref.exr" "$T/off.exr" "$T/mesh.exr" <<'PYEOF' || fail "peel mesh is not closer to the reference than plain SSAO"
+import sys, OpenImageIO as oiio, numpy as np
+def ao(p):
+    i = oiio.ImageInput.open(p); n = list(i.spec().channelnames); return i.read_image("float")[..., n.index("SSAO.Y")]
+ref, off, mesh = (ao(p) for p in sys.argv[1:])
+e_off, e_mesh = np.sqrt(np.mean((off - ref) ** 2)), np.sqrt(np.mean((mesh - ref) ** 2))
+# Plain SSAO darkens the wall beside the thin pillars (no thickness in a depth buffer); with
+# the mesh the visibility is exact and only sampling noise is left: at least 2x closer.
+assert e_mesh * 2 < e_off, (e_off, e_mesh)
+PYEOF
+}
+
 "$case_name"
 echo "PASS: $case_name"
