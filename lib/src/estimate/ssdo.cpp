@@ -99,25 +99,29 @@ inline bool test_point(const Context& cx, const glm::vec3& q, size_t& sender)
     const float gap = dq + S.z;  // how far the pixel's point lies in front of Q, in depth
     if (!(gap < cx.range_dist && gap > -cx.range_dist))
         return false;
+    // The bias never drops below float precision at this depth (~80 ulp of dq): with a
+    // tiny radius the tests would otherwise compare rounding noise, and a 1e-4 change of
+    // the input would flip them at random.
+    const float bias = std::max(cx.bias_dist, 1e-5f * std::fabs(dq));
     bool behind;
     if (cx.ortho) {
         if (NS.z * NS.z > 0.01f) {
             // Q's ray is (q.x, q.y, z): it meets the tangent plane at depth ds.
             float ds = -(S.z - (NS.x * (q.x - S.x) + NS.y * (q.y - S.y)) / NS.z);
-            behind = dq - ds > cx.bias_dist;
+            behind = dq - ds > bias;
         } else {
-            behind = glm::dot(q - S, NS) < -cx.bias_dist;
+            behind = glm::dot(q - S, NS) < -bias;
         }
     } else {
         const float qn = glm::dot(q, NS);
         if (qn * qn > 0.01f * glm::dot(q, q)) {
             // Q's ray is t·q (Q at t = 1): it meets the tangent plane at t_s.
             float ts = glm::dot(S, NS) / qn;
-            behind = (1.0f - ts) * dq > cx.bias_dist;
+            behind = (1.0f - ts) * dq > bias;
         } else {
             // Grazing tangent plane (near a horizon or a silhouette): the intersection is
             // ill-conditioned, so ask only which side of the plane Q is on.
-            behind = glm::dot(q - S, NS) < -cx.bias_dist;
+            behind = glm::dot(q - S, NS) < -bias;
         }
     }
     if (behind)
