@@ -7,6 +7,7 @@ option(SSDO_BUILD_CLI "Build the ssdo command" ON)
 option(SSDO_BUILD_PLUGINS "Build the host plugins" ON)
 option(SSDO_WITH_EMBREE "Use Embree for the built-in scenes and ray-traced references" ON)
 option(SSDO_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(SSDO_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only; instruments ssdo with fuzzer + ASan + UBSan)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -58,6 +59,15 @@ target_compile_options(ssdo_flags INTERFACE
 if(SSDO_SANITIZE)
   target_compile_options(ssdo_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)
+  target_link_options(ssdo_flags INTERFACE -fsanitize=address,undefined)
+endif()
+if(SSDO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SSDO_FUZZ needs clang and its libFuzzer (-DCMAKE_CXX_COMPILER=clang++-14); see scripts/fuzz.sh")
+  endif()
+  # Our targets only: OIIO, OpenEXR and OCIO are the uninstrumented system builds.
+  target_compile_options(ssdo_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                         -fno-omit-frame-pointer -g -Wno-unknown-warning-option)
   target_link_options(ssdo_flags INTERFACE -fsanitize=address,undefined)
 endif()
 

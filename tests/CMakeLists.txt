@@ -31,3 +31,10 @@ set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+
+# Hard cases: numerically hard inputs and bad files (tests/hardcases, see hard_cases.md).
+add_subdirectory(hardcases)
+# libFuzzer harnesses: clang only, built by scripts/fuzz.sh (-DSSDO_FUZZ=ON).
+if(SSDO_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -63,15 +63,12 @@ void Frame::classify_background()
             float inv = float(1.0 / len);
             nn[0] *= inv, nn[1] *= inv, nn[2] *= inv;
             // Back-facing normals (two-sided geometry seen from behind) are flipped to face
-            // the camera: the visible side is the one that receives light here.
-            float view[3];
-            if (ortho) {
-                view[0] = 0, view[1] = 0, view[2] = 1;
-            } else {
-                float l = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-                view[0] = -p[0] / l, view[1] = -p[1] / l, view[2] = -p[2] / l;
-            }
-            if (nn[0] * view[0] + nn[1] * view[1] + nn[2] * view[2] < 0)
+            // the camera: the visible side is the one that receives light here. Only the
+            // sign of N·V matters, so V = −P is not normalised (in float, a point at a tiny
+            // depth made that 0/0 and left its normal unflipped).
+            const double nv = ortho ? double(nn[2])
+                                    : -(double(nn[0]) * p[0] + double(nn[1]) * p[1] + double(nn[2]) * p[2]);
+            if (nv < 0)
                 nn[0] = -nn[0], nn[1] = -nn[1], nn[2] = -nn[2];
         } else {
             p[0] = p[1] = 0;

@@ -133,9 +133,11 @@ Status Environment::load(const std::string& path, Up up, float rotate_degrees, E
             return Status::Error(path + ": environment map has no pixels");
         if (std::int64_t(spec.width) * spec.height > (std::int64_t(1) << 28) || spec.nchannels > 1024)
             return Status::Error(path + ": environment map is too large");
-        const int nch = spec.nchannels;
+        // Only the first three channels are read (RGB; fewer are repeated): a file with
+        // hundreds of channels costs no more than an RGB one.
+        const int nch = std::min(spec.nchannels, 3);
         std::vector<float> all(size_t(spec.width) * size_t(spec.height) * size_t(nch));
-        if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, all.data()))
+        if (!in->read_image(0, 0, 0, nch, OIIO::TypeDesc::FLOAT, all.data()) || in->has_error())
             return Status::Error(path + ": cannot read environment map: " + in->geterror());
         const bool is_float = spec.format.is_floating_point();
         const std::string file_cs = spec.get_string_attribute("oiio:ColorSpace");
@@ -175,7 +177,7 @@ void Environment::lookup(const double dir[3], float solid_angle, float rgb[3]) c
     else  // z-up (Blender): the pole is +z and the centre column +x, u towards −y
         x = -dir[1], y = dir[2], z = -dir[0];
     double len = std::sqrt(x * x + y * y + z * z);
-    if (!(len > 0)) {
+    if (!(len > 0 && len < 1e300)) {  // zero, NaN or infinite: no direction
         rgb[0] = m.mean[0], rgb[1] = m.mean[1], rgb[2] = m.mean[2];
         return;
     }

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Builds ssdo with AddressSanitizer + UndefinedBehaviorSanitizer (-DSSDO_SANITIZE=ON, our
+# targets only) into ${SANITIZE_BUILD_DIR:-../build-asan} and runs the ctest suite under it.
+#   scripts/sanitize.sh [extra ctest args]
+# Kept lean for CI (2 cores, the whole CI under ~25 min; this script takes ~10 min from
+# scratch): plugins and benchmarks are not built (-O1 -g1), and skipped are the tests that
+# only re-check packaging (the consumer find_package test), depend on timing that a 3x
+# slowdown changes (the killed-run resume test), or are accuracy sweeps with many samples
+# over code the shorter tests already run under the sanitizers (the pillars peel
+# comparison, the built-in scenes against Embree, the many-samples corner). Any sanitizer
+# report fails the test it happens in: UBSan halts on the first error, ASan always does.
+# Leaks: LeakSanitizer runs, with suppressions only for one-time static allocations inside
+# OIIO / OCIO / OpenEXR / TBB / Embree (tests/fuzz/lsan.supp) — never for ssdo's own code.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SRC=$PWD
+B=${SANITIZE_BUILD_DIR:-$SRC/../build-asan}
+# -O1 -g1: a third of the compile time of -O2 -g under the sanitizers, line numbers kept.
+cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+  -DSSDO_SANITIZE=ON -DSSDO_BUILD_PLUGINS=OFF \
+  -DSSDO_BUILD_TESTS=ON >/dev/null
+# Everything the tests run: the unit and hard-case binaries and the CLI (no benchmarks).
+targets=(ssdo ssdo_cli ssdo_tests ssdo_hardcases)
+cmake --build "$B" -j "$(nproc)" --target "${targets[@]}"
+
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:detect_odr_violation=0:check_initialization_order=1:strict_init_order=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$SRC/tests/fuzz/lsan.supp:print_suppressions=0}
+# Python (the CLI tests' checks) is not instrumented: the ASan runtime must not be in it.
+unset LD_PRELOAD
+
+skip='^(consumer_find_package|cli\.killed_run_resumes_with_skip_existing|Peel\.PillarsLayersAndMeshAgainstReference'
+skip+='|GroundTruth\.BuiltinScenesAgainstEmbreeReference|Estimate\.CornerMatchesClosedFormWithManySamples)$'
+ctest --test-dir "$B" --output-on-failure -j "$(nproc)" -E "$skip" --timeout 900 "$@"

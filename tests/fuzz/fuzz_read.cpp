@@ -1,0 +1,132 @@
+// SPDX-License-Identifier: Apache-2.0
+// libFuzzer harness over read_frame → compute (built by scripts/fuzz.sh: clang,
+// -fsanitize=fuzzer,address,undefined; only ssdo is instrumented, OIIO/OpenEXR are the
+// Debian builds).
+//
+// read_frame() takes a path (OIIO's OpenEXR reader reads files), so each input is written
+// to a private temp file — in /dev/shm when there is one. The settings are tiny (4
+// samples, radius 1) and max_pixels small, so an execution costs milliseconds.
+//
+// Beyond "no crash, no sanitizer report, no huge allocation" the harness checks the
+// contract: a failed read says so with a message naming the file, and every output of a
+// successful one is finite, SSAO in [0, 1], light ≥ 0, background AO 1 and dark.
+#include <ssdo/compute.h>
+#include <ssdo/env.h>
+#include <ssdo/frame.h>
+#include <ssdo/io.h>
+#include <ssdo/settings.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+namespace {
+
+std::string temp_path()
+{
+    const char* dir = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp";
+    return std::string(dir) + "/ssdo_fuzz_read_" + std::to_string(getpid()) + ".exr";
+}
+
+const ssdo::Environment& map_env()
+{
+    static const ssdo::Environment env = [] {
+        std::vector<float> rgb(8 * 4 * 3);
+        for (size_t i = 0; i < rgb.size(); ++i)
+            rgb[i] = 0.2f + 0.1f * float(i % 7);
+        rgb[3 * 10] = 20.0f;  // a hot texel
+        ssdo::Environment e;
+        if (!ssdo::Environment::from_pixels(8, 4, std::move(rgb), ssdo::Environment::Up::Z, 10.0f, e))
+            std::abort();
+        return e;
+    }();
+    return env;
+}
+
+[[noreturn]] void fail(const char* what, const std::string& detail)
+{
+    std::fprintf(stderr, "ssdo fuzz contract violated: %s: %s\n", what, detail.c_str());
+    std::abort();
+}
+
+void check(const ssdo::Frame& f, const ssdo::Result& r)
+{
+    const size_t n = f.pixels();
+    if (r.ao.size() != n)
+        fail("SSAO layer size", std::to_string(r.ao.size()));
+    for (size_t i = 0; i < n; ++i) {
+        if (!(std::isfinite(r.ao[i]) && r.ao[i] >= 0.0f && r.ao[i] <= 1.0f))
+            fail("SSAO out of [0, 1]", std::to_string(r.ao[i]));
+        if (!f.valid[i] && r.ao[i] != 1.0f)
+            fail("background SSAO != 1", std::to_string(r.ao[i]));
+    }
+    for (const std::vector<float>* L : {&r.direct, &r.indirect, &r.beauty})
+        for (size_t k = 0; k < L->size(); ++k) {
+            const float v = (*L)[k];
+            if (!(std::isfinite(v) && v >= 0.0f))
+                fail("light not finite or negative", std::to_string(v));
+            if (!f.valid[k / 3] && v != 0.0f)
+                fail("background lit", std::to_string(v));
+        }
+    for (float v : r.bent)
+        if (!std::isfinite(v))
+            fail("bent normal not finite", std::to_string(v));
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int*, char***)
+{
+    // One thread everywhere: faster per input, and reproducible.
+    OIIO::attribute("threads", 1);
+    OIIO::attribute("exr_threads", 1);
+    return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size)
+{
+    static const std::string path = temp_path();
+    {
+        std::FILE* f = std::fopen(path.c_str(), "wb");
+        if (!f)
+            return 0;
+        if (size)
+            std::fwrite(data, 1, size, f);
+        std::fclose(f);
+    }
+    ssdo::ReadOptions ro;
+    ro.max_pixels = 64 * 64;
+    ro.max_channels = 64;
+    ssdo::Frame frame;
+    const ssdo::Status s = ssdo::read_frame(frame, path, ro);
+    if (!s) {
+        if (s.message().find(path) == std::string::npos)
+            fail("error does not name the file", s.message());
+        return 0;
+    }
+    if (frame.pixels() > size_t(ro.max_pixels))
+        fail("max_pixels not enforced", std::to_string(frame.pixels()));
+    ssdo::Settings st;
+    st.samples = 4;
+    st.radius = 1.0f;
+    st.bent_normals = true;
+    ssdo::Result r;
+    const ssdo::Status c = ssdo::compute(r, frame, ssdo::Environment::constant(0.6f, 0.7f, 0.9f), st, 1);
+    if (!c)
+        fail("compute failed on a frame read_frame accepted", c.message());
+    check(frame, r);
+    st.interleave = 1;
+    st.sender_mode = ssdo::Settings::SenderArea::Paper;
+    const ssdo::Status c2 = ssdo::compute(r, frame, map_env(), st, 1);
+    if (!c2)
+        fail("compute failed on a frame read_frame accepted", c2.message());
+    check(frame, r);
+    return 0;
+}
