@@ -109,6 +109,20 @@ const std::vector<OptionDef>& table()
              auto st = ssdo::parse_effects(v, o.settings.effects);
              return st ? std::string() : "--effects: " + st.message();
          }},
+        {"--estimator", "ssdo|gtao|bitmask", "ssdo",
+         "AO estimator: SSDO point samples, GTAO (Jimenez 2016) or visibility bitmask (Therrien 2023)",
+         [](Options& o, const std::string& v) {
+             using E = ssdo::Settings::Estimator;
+             if (v == "ssdo")
+                 o.settings.estimator = E::SSDO;
+             else if (v == "gtao")
+                 o.settings.estimator = E::GTAO;
+             else if (v == "bitmask")
+                 o.settings.estimator = E::Bitmask;
+             else
+                 return std::string("--estimator takes ssdo, gtao or bitmask, got '") + v + "'";
+             return std::string();
+         }},
         {"--multibounce", "", "off", "apply the Jimenez et al. 2016 multibounce fit to SSAO",
          [](Options& o, const std::string&) { o.settings.multibounce = true; return std::string(); }},
         {"--bent", "", "off", "also write the bent normal layer SSDO_bent",

@@ -92,7 +92,9 @@ float Settings::effective_sender_area() const
 std::string Settings::to_string() const
 {
     std::ostringstream os;
-    os << "effects=" << format_effects(effects) << " radius=" << radius << " samples=" << samples
+    os << "estimator="
+       << (estimator == Estimator::SSDO ? "ssdo" : estimator == Estimator::GTAO ? "gtao" : "bitmask")
+       << " effects=" << format_effects(effects) << " radius=" << radius << " samples=" << samples
        << " interleave=" << interleave << " line_steps=" << line_steps << " blur=" << (blur ? 1 : 0)
        << " blur_radius=" << blur_radius << " blur_depth_tolerance=" << blur_depth_tolerance
        << " bias=" << bias << " range_check=" << range_check << " sender_area="

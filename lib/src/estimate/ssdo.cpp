@@ -6,6 +6,7 @@
 #include <ssdo/peel.h>
 
 #include "core/parallel.h"
+#include "estimate/horizon.h"
 #include "estimate/sampling.h"
 #include "filter/blur.h"
 #include "peel/ray_visibility.h"
@@ -442,6 +443,9 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
 Status compute(Result& dst, const Frame& frame, const Environment& env, const Settings& settings, int nthreads,
                Counters* counters)
 {
+    // The horizon-based alternatives (GTAO, visibility bitmask) have their own loop.
+    if (settings.estimator != Settings::Estimator::SSDO)
+        return compute_horizon(dst, frame, env, settings, nthreads, counters);
     try {
         return compute_impl(dst, frame, env, settings, nthreads, counters, nullptr);
     } catch (const std::bad_alloc&) {
