@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
@@ -28,6 +30,55 @@ TempDir::~TempDir()
 {
     std::error_code ec;
     std::filesystem::remove_all(path_, ec);
+}
+
+std::vector<std::uint8_t> interior_mask(const ssdo::Frame& f)
+{
+    const int W = f.width, H = f.height;
+    std::vector<std::uint8_t> edge(f.pixels(), 0), mask(f.pixels(), 0);
+    auto depth = [&](int x, int y) { return -f.position[3 * (size_t(y) * size_t(W) + size_t(x)) + 2]; };
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            size_t i = size_t(y) * size_t(W) + size_t(x);
+            if (!f.valid[i]) {
+                edge[i] = 1;
+                continue;
+            }
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    int xx = x + dx, yy = y + dy;
+                    if (xx < 0 || yy < 0 || xx >= W || yy >= H)
+                        continue;
+                    size_t k = size_t(yy) * size_t(W) + size_t(xx);
+                    if (!f.valid[k] || std::fabs(depth(xx, yy) - depth(x, y)) > 0.05f * depth(x, y))
+                        edge[i] = 1;
+                }
+        }
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            bool ok = true;
+            for (int dy = -2; dy <= 2 && ok; ++dy)
+                for (int dx = -2; dx <= 2 && ok; ++dx) {
+                    int xx = std::clamp(x + dx, 0, W - 1), yy = std::clamp(y + dy, 0, H - 1);
+                    ok = !edge[size_t(yy) * size_t(W) + size_t(xx)];
+                }
+            mask[size_t(y) * size_t(W) + size_t(x)] = ok ? 1 : 0;
+        }
+    return mask;
+}
+
+double rmse(const std::vector<float>& a, const std::vector<float>& b, int channels, const std::vector<std::uint8_t>& m)
+{
+    double s = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < m.size(); ++i)
+        if (m[i])
+            for (int c = 0; c < channels; ++c) {
+                double d = double(a[i * size_t(channels) + size_t(c)]) - double(b[i * size_t(channels) + size_t(c)]);
+                s += d * d;
+                ++n;
+            }
+    return n ? std::sqrt(s / double(n)) : 0.0;
 }
 
 std::string data_path(const std::string& name)

@@ -2,7 +2,11 @@
 #pragma once
 // Shared helpers for the unit tests: a private temp directory per test, data paths.
 
+#include <ssdo/frame.h>
+
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace ssdo_test {
 
@@ -20,6 +24,15 @@ public:
 private:
     std::string path_;
 };
+
+/// Pixels away from silhouettes: valid, and no neighbour within 2 px across a relative
+/// depth step of more than 5 %. Screen space cannot know what lies behind a silhouette,
+/// and references sample it differently; interiors are what the ground-truth tests compare.
+std::vector<std::uint8_t> interior_mask(const ssdo::Frame& f);
+
+/// RMSE of two interleaved `channels`-wide buffers over the pixels where `mask` is set.
+double rmse(const std::vector<float>& a, const std::vector<float>& b, int channels,
+            const std::vector<std::uint8_t>& mask);
 
 /// Absolute path of a file in tests/data.
 std::string data_path(const std::string& name);

@@ -16,58 +16,6 @@ using namespace ssdo;
 
 namespace {
 
-// Pixels away from silhouettes: valid, and no 8-neighbour within 2 px whose depth differs
-// by more than 5 %. Screen space cannot know what lies behind a silhouette, and the
-// reference/renderer passes are sampled differently there; interiors are what is compared.
-std::vector<std::uint8_t> interior_mask(const Frame& f)
-{
-    const int W = f.width, H = f.height;
-    std::vector<std::uint8_t> edge(f.pixels(), 0), mask(f.pixels(), 0);
-    auto depth = [&](int x, int y) { return -f.position[3 * (size_t(y) * size_t(W) + size_t(x)) + 2]; };
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            size_t i = size_t(y) * size_t(W) + size_t(x);
-            if (!f.valid[i]) {
-                edge[i] = 1;
-                continue;
-            }
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dx = -1; dx <= 1; ++dx) {
-                    int xx = x + dx, yy = y + dy;
-                    if (xx < 0 || yy < 0 || xx >= W || yy >= H)
-                        continue;
-                    size_t k = size_t(yy) * size_t(W) + size_t(xx);
-                    if (!f.valid[k] || std::fabs(depth(xx, yy) - depth(x, y)) > 0.05f * depth(x, y))
-                        edge[i] = 1;
-                }
-        }
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            bool ok = true;
-            for (int dy = -2; dy <= 2 && ok; ++dy)
-                for (int dx = -2; dx <= 2 && ok; ++dx) {
-                    int xx = std::clamp(x + dx, 0, W - 1), yy = std::clamp(y + dy, 0, H - 1);
-                    ok = !edge[size_t(yy) * size_t(W) + size_t(xx)];
-                }
-            mask[size_t(y) * size_t(W) + size_t(x)] = ok ? 1 : 0;
-        }
-    return mask;
-}
-
-double rmse(const std::vector<float>& a, const std::vector<float>& b, int channels, const std::vector<std::uint8_t>& m)
-{
-    double s = 0;
-    size_t n = 0;
-    for (size_t i = 0; i < m.size(); ++i)
-        if (m[i])
-            for (int c = 0; c < channels; ++c) {
-                double d = double(a[i * size_t(channels) + size_t(c)]) - double(b[i * size_t(channels) + size_t(c)]);
-                s += d * d;
-                ++n;
-            }
-    return n ? std::sqrt(s / double(n)) : 0.0;
-}
-
 // RMSE bounds per layer. Each bound is the value measured when the defaults were tuned
 // (in the comment) plus ~30 % headroom. What they contain: the reference's own Monte-Carlo
 // noise (256 cosine-weighted rays: per-pixel σ ≤ 0.03 on AO, ≈ 0.015 RMSE over an image),
@@ -104,9 +52,9 @@ TEST(GroundTruth, BuiltinScenesAgainstEmbreeReference)
         ReferenceOptions ro;
         ro.samples = 256;
         ASSERT_TRUE(reference_compute(ref, f, scene, env, s, ro));
-        auto m = interior_mask(f);
-        double e_ao = rmse(ss.ao, ref.ao, 1, m), e_dir = rmse(ss.direct, ref.direct, 3, m),
-               e_ind = rmse(ss.indirect, ref.indirect, 3, m);
+        auto m = ssdo_test::interior_mask(f);
+        double e_ao = ssdo_test::rmse(ss.ao, ref.ao, 1, m), e_dir = ssdo_test::rmse(ss.direct, ref.direct, 3, m),
+               e_ind = ssdo_test::rmse(ss.indirect, ref.indirect, 3, m);
         EXPECT_LT(e_ao, sc.ao) << name;
         EXPECT_LT(e_dir, sc.direct) << name;
         EXPECT_LT(e_ind, sc.indirect) << name;
@@ -141,10 +89,10 @@ TEST(GroundTruth, CyclesFixture)
         }
         return out;
     };
-    auto m = interior_mask(f);
-    double e_ao = rmse(r.ao, layer("ViewLayer.AO", 1), 1, m);
-    double e_dir = rmse(r.direct, layer("ViewLayer.DiffDir", 3), 3, m);
-    double e_ind = rmse(r.indirect, layer("ViewLayer.DiffInd", 3), 3, m);
+    auto m = ssdo_test::interior_mask(f);
+    double e_ao = ssdo_test::rmse(r.ao, layer("ViewLayer.AO", 1), 1, m);
+    double e_dir = ssdo_test::rmse(r.direct, layer("ViewLayer.DiffDir", 3), 3, m);
+    double e_ind = ssdo_test::rmse(r.indirect, layer("ViewLayer.DiffInd", 3), 3, m);
     // Bounds = measured at default settings (0.021, 0.045, 0.037) + ~30 %. Beyond the
     // screen-space errors above, Cycles' DiffDir has unbounded visibility (SSDO_direct only
     // sees occluders within r_max = 1), and DiffInd gathers light from the whole scene

@@ -31,59 +31,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Pixels away from silhouettes (as in estimate/ground_truth_test.cpp): valid, and no
-// neighbour within 2 px across a depth step of more than 5 %. At a silhouette the
-// reference's single pixel-centre position and the estimator's see different things;
-// the interiors, where the pillars' dark bands lie, are what is compared.
-std::vector<std::uint8_t> interior_mask(const Frame& f)
-{
-    const int W = f.width, H = f.height;
-    std::vector<std::uint8_t> edge(f.pixels(), 0), mask(f.pixels(), 0);
-    auto depth = [&](int x, int y) { return -f.position[3 * (size_t(y) * size_t(W) + size_t(x)) + 2]; };
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            size_t i = size_t(y) * size_t(W) + size_t(x);
-            if (!f.valid[i]) {
-                edge[i] = 1;
-                continue;
-            }
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dx = -1; dx <= 1; ++dx) {
-                    int xx = x + dx, yy = y + dy;
-                    if (xx < 0 || yy < 0 || xx >= W || yy >= H)
-                        continue;
-                    size_t k = size_t(yy) * size_t(W) + size_t(xx);
-                    if (!f.valid[k] || std::fabs(depth(xx, yy) - depth(x, y)) > 0.05f * depth(x, y))
-                        edge[i] = 1;
-                }
-        }
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            bool ok = true;
-            for (int dy = -2; dy <= 2 && ok; ++dy)
-                for (int dx = -2; dx <= 2 && ok; ++dx) {
-                    int xx = std::clamp(x + dx, 0, W - 1), yy = std::clamp(y + dy, 0, H - 1);
-                    ok = !edge[size_t(yy) * size_t(W) + size_t(xx)];
-                }
-            mask[size_t(y) * size_t(W) + size_t(x)] = ok ? 1 : 0;
-        }
-    return mask;
-}
-
-double rmse(const std::vector<float>& a, const std::vector<float>& b, int channels, const std::vector<std::uint8_t>& m)
-{
-    double s = 0;
-    size_t n = 0;
-    for (size_t i = 0; i < m.size(); ++i)
-        if (m[i])
-            for (int c = 0; c < channels; ++c) {
-                double d = double(a[i * size_t(channels) + size_t(c)]) - double(b[i * size_t(channels) + size_t(c)]);
-                s += d * d;
-                ++n;
-            }
-    return n ? std::sqrt(s / double(n)) : 0.0;
-}
-
 // A built-in scene rendered into a camera-space frame.
 struct SceneFrame {
     Scene scene;
@@ -211,7 +158,7 @@ TEST(Peel, PillarsLayersAndMeshAgainstReference)
     ro.samples = 256;
     Result ref;
     ASSERT_TRUE(reference_compute(ref, f, sf.scene, env, Settings{}, ro));
-    const auto m = interior_mask(f);
+    const auto m = ssdo_test::interior_mask(f);
 
     Occluders first;  // the frame's own layer only
     ASSERT_TRUE(build_occluders(first, f, PeelInputs{}));
@@ -242,8 +189,8 @@ TEST(Peel, PillarsLayersAndMeshAgainstReference)
         ASSERT_TRUE(compute(r[2], f, env, s, two));
         ASSERT_TRUE(compute(r[3], f, env, s, mesh));
         for (int k = 0; k < 4; ++k) {
-            e.ao[k] = rmse(r[k].ao, ref.ao, 1, m);
-            e.indirect[k] = rmse(r[k].indirect, ref.indirect, 3, m);
+            e.ao[k] = ssdo_test::rmse(r[k].ao, ref.ao, 1, m);
+            e.indirect[k] = ssdo_test::rmse(r[k].indirect, ref.indirect, 3, m);
         }
     };
     Errors def{}, low{};
@@ -293,7 +240,7 @@ TEST(Peel, PillarsLayersAndMeshAgainstReference)
     ro2.seed = 1;
     Result ref2;
     ASSERT_TRUE(reference_compute(ref2, f, sf.scene, env, Settings{}, ro2));
-    const double self = rmse(ref2.ao, ref.ao, 1, m);
+    const double self = ssdo_test::rmse(ref2.ao, ref.ao, 1, m);
     RecordProperty("pillars_mesh_noise", std::to_string(low.ao[3]) + " bound " + std::to_string(noise) +
                                              " reference-vs-reference " + std::to_string(self));
     std::printf("pillars mesh low-noise rmse %.4f, independent-sample bound %.4f, reference vs itself %.4f\n",
