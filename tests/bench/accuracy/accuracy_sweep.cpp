@@ -35,7 +35,7 @@
 // per-frame cost of the method. The fixture has no second layer or mesh: layer only.
 #include <ssdo/ssdo.h>
 
-#include "estimate/horizon.h"
+#include "test_util.h"
 
 #if __has_include(<ssdo/peel.h>)
 #include <ssdo/peel.h>
@@ -176,41 +176,9 @@ struct Target {
 #endif
 };
 
-// Valid pixels with no depth discontinuity (> 5 %) or background within 2 px.
-std::vector<std::uint8_t> interior_mask(const ssdo::Frame& f)
-{
-    const int W = f.width, H = f.height;
-    std::vector<std::uint8_t> edge(f.pixels(), 0), mask(f.pixels(), 0);
-    auto depth = [&](int x, int y) { return -f.position[3 * (size_t(y) * size_t(W) + size_t(x)) + 2]; };
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            size_t i = size_t(y) * size_t(W) + size_t(x);
-            if (!f.valid[i]) {
-                edge[i] = 1;
-                continue;
-            }
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dx = -1; dx <= 1; ++dx) {
-                    int xx = x + dx, yy = y + dy;
-                    if (xx < 0 || yy < 0 || xx >= W || yy >= H)
-                        continue;
-                    size_t k = size_t(yy) * size_t(W) + size_t(xx);
-                    if (!f.valid[k] || std::fabs(depth(xx, yy) - depth(x, y)) > 0.05f * depth(x, y))
-                        edge[i] = 1;
-                }
-        }
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            bool ok = true;
-            for (int dy = -2; dy <= 2 && ok; ++dy)
-                for (int dx = -2; dx <= 2 && ok; ++dx) {
-                    int xx = std::clamp(x + dx, 0, W - 1), yy = std::clamp(y + dy, 0, H - 1);
-                    ok = !edge[size_t(yy) * size_t(W) + size_t(xx)];
-                }
-            mask[size_t(y) * size_t(W) + size_t(x)] = ok ? 1 : 0;
-        }
-    return mask;
-}
+// Interior pixels (valid, no depth discontinuity of more than 5 % or background within
+// 2 px): ssdo_test::interior_mask of tests/test_util.h, the ground-truth tests' mask.
+using ssdo_test::interior_mask;
 
 // Reference cache: a small binary file (magic, size, then the three layers).
 bool load_cache(const std::string& path, size_t n, Layers& out)
@@ -406,12 +374,10 @@ const char* estimator_name(Settings::Estimator e)
     return "?";
 }
 
-// compute() for SSDO, the horizon estimators directly (until compute() routes them).
+// Every estimator through the public entry point (compute() routes Settings::estimator).
 ssdo::Status run_estimator(ssdo::Result& r, const Target& t, const Settings& s)
 {
-    if (s.estimator == Settings::Estimator::SSDO)
-        return ssdo::compute(r, t.frame, t.env, s, 0);
-    return ssdo::compute_horizon(r, t.frame, t.env, s, 0);
+    return ssdo::compute(r, t.frame, t.env, s, 0);
 }
 
 struct Options {
@@ -673,13 +639,15 @@ int main(int argc, char** argv)
                 if (N < M * M)
                     continue;  // every pixel would take one direction: a duplicate of N = M²
                 for (int K : steps_list) {
-                    // Per-pixel work is capped at 128 point tests (SSDO: directions × steps;
-                    // GTAO/Bitmask: slices × 2 sides × steps): the defaults take 64, and the
-                    // grid's far corner lies past the error floor (on the built-in scenes
-                    // the error stops falling near 64) while dominating the run time.
+                    // Per-pixel work is capped at 64 point tests (SSDO: directions × steps;
+                    // GTAO/Bitmask: slices × 2 sides × steps), the defaults' work: beyond it
+                    // lies the error floor — measured with a cap of 128, the best SSAO RMSE
+                    // of each estimator improved by ≤ 1 % (SSDO 0.0444 at 64 tests,
+                    // Bitmask 0.0435 at 32 → 0.0430 at 128) — while those settings took
+                    // 40 % of the run time.
                     const int spp = std::max(1, N / (M * M));
                     const int tests = spp * K * (est == Settings::Estimator::SSDO ? 1 : 2);
-                    if (o.samples.empty() && o.steps.empty() && tests > 128)
+                    if (o.samples.empty() && o.steps.empty() && tests > 64)
                         continue;
                     // One step per side finds a poor horizon (SSAO RMSE 0.10–0.12 measured on
                     // the built-in scenes, whatever the slice count): with GTAO/Bitmask it is

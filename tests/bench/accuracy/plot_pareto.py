@@ -203,7 +203,7 @@ def main():
     ax.step([p["time_ms"] for p in front], [p["ao_rmse"] for p in front], where="post", color="black", lw=1.2,
             ls="--", label="Pareto front, all methods")
     ax.step([p["time_ms"] for p in front_screen], [p["ao_rmse"] for p in front_screen], where="post",
-            color="#1f77b4", lw=1.0, ls=":", label="Pareto front, screen space only")
+            color="#1f77b4", lw=1.6, ls="-", alpha=0.6, label="Pareto front, screen space only")
     ax.axvline(args.budget_ms, color="grey", lw=0.8, ls=":")
     if default:
         ax.scatter([default["time_ms"]], [default["ao_rmse"]], s=220, facecolors="none", edgecolors="black", lw=1.5,
@@ -223,7 +223,7 @@ def main():
     ax.grid(True, which="both", alpha=0.25)
     ax.annotate(f"budget {args.budget_ms:.0f} ms", (args.budget_ms, ax.get_ylim()[0]), textcoords="offset points",
                 xytext=(3, 5), fontsize=8, color="grey")
-    ax.legend(fontsize=7.5, loc="lower left")
+    ax.legend(fontsize=7.5, loc="upper right", framealpha=0.9)
 
     ax = axes[1]
     fx_pts = [a for a in agg if "fx_time_ms" in a and not math.isnan(a.get("fx_ao_rmse", math.nan))]
@@ -244,7 +244,7 @@ def main():
     ax.set_ylabel("SSAO RMSE vs Cycles' AO pass (interior pixels)")
     ax.set_title("Cycles fixture tests/data/spheres.exr (no mesh: no Embree rows)")
     ax.grid(True, which="both", alpha=0.25)
-    ax.legend(fontsize=7.5, loc="lower left")
+    ax.legend(fontsize=7.5, loc="upper right", framealpha=0.9)
     fig.suptitle("ssdo: accuracy vs time (log-log; lower left is better)", fontsize=12)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "pareto.png"), dpi=110)
