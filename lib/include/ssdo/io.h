@@ -45,13 +45,34 @@ struct AovReport {
     std::string data_window;
     /// Effects the mapped AOVs support ("ao, direct, indirect, beauty").
     std::string effects;
+    /// Roles that were found but not read because the caller did not want them
+    /// (ReadOptions::roles_wanted): their channels were never decoded. `note` says why.
+    std::vector<Role> not_read;
+    /// The channels actually decoded, one entry per part: "PART: CH, CH, ..." (a gap of one
+    /// or two unused channels inside a run is read through and listed too).
+    std::vector<std::string> channels_read;
     std::vector<std::string> notes;       ///< anything else worth saying
     /// Multi-line human-readable report.
     std::string to_string() const;
 };
 
+/// Optional inputs of read_frame() (ReadOptions::roles_wanted): the AOV roles only some
+/// effects need. Position or depth, normal and alpha are always read.
+enum ReadRole : unsigned {
+    kReadAlbedo = 1u << 0,  ///< diffuse albedo: SSDO_beauty, the multibounce fit
+    kReadDirect = 1u << 1,  ///< direct light: the bounce's senders (SSDO_indirect), --beauty-direct
+    kReadAll = kReadAlbedo | kReadDirect,
+};
+
 /// Options for read_frame().
 struct ReadOptions {
+    /// Which optional roles to read (bits of ReadRole; plan_read_roles() in plan.h derives
+    /// them from the settings). A role left out is mapped (and named in the report's
+    /// `not_read`) but never read: its channels are not decoded and its part's windows are
+    /// not checked, so a corrupt or missing part that holds only such roles does not fail
+    /// the read, and the Frame's buffer stays empty. A direct-light AOV stored albedo-free
+    /// (`lighting`) becomes radiance only through the albedo: wanting it reads the albedo too.
+    unsigned roles_wanted = kReadAll;
     /// Renderer preset, or "auto" to detect from channel names.
     std::string preset = "auto";
     /// Largest accepted data window, in pixels (guards against headers that lie).
@@ -122,6 +143,51 @@ Status check_aov_override(const std::string& role, const std::string& value);
 /// `ssdo inspect` prints).
 Status read_frame(Frame& frame, const std::string& path, const ReadOptions& options = {},
                   AovReport* report = nullptr);
+
+struct DepthLayer;  // peel.h
+
+/// Most further depth layers read_depth_layers() returns (beyond the frame's own first
+/// layer); the rest are dropped and said in the report.
+constexpr int kMaxFileDepthLayers = 4;
+
+/// Reads the further depth layers of `path` — the surfaces behind the first visible one,
+/// for the depth-peel correction (peel.h, PeelInputs::layers) — into `dst`, camera-space
+/// over `frame`'s data window. `frame` is the frame as read_frame() made it with the same
+/// `options` (its camera and data window are the layers'); `path` is its own file or
+/// another file of the same frame and window (a renderer's separate deep output: OIIO
+/// writes no file mixing flat and deep parts). The file is opened here; only headers and
+/// the channels below are read. A file without a main depth AOV (a deep-only file) has
+/// its depths read as planar depth. Found, in this order:
+/// - Further depth / position AOVs in the flat parts, by name (case-insensitive, under any
+///   `<layer>.` prefix, or as a part of that name holding `Z` / `X Y Z`): `Zback`, `Z.back`,
+///   `Z_back`, `depth.back`, `depth.Zback`, `Z2`..`Z9`, `depth2`.. (layer 2 = the second
+///   surface along the view ray, a renderer's back-face / second-hit depth), and positions
+///   `Pback`, `P.back`, `P2`..`P9`, `Position.back`, `Position2`.. with components X Y Z
+///   (or R G B). A depth is decoded exactly like the main depth AOV: the same encoding
+///   (raw / neg / ramp), the same kind (planar, ray distance, 1/z — the main depth's, as
+///   checked against `frame`'s positions) and the same sign rule; then unprojected with
+///   frame.camera through each pixel's centre. A position is in the main position AOV's
+///   space (world positions are transformed in double); without a main position AOV it is
+///   not used. A position and a depth of the same number: the position is used.
+/// - Deep parts (OpenEXR deep scanline or tiled; channels `Z` and, when present, `A`):
+///   per pixel the samples with A > 0 and a finite Z are sorted by depth, samples of
+///   the same depth (to 1e-4 relative) count once, the first (the first visible surface,
+///   which the frame already holds) is skipped and sample k ≥ 1 becomes the k-th deep
+///   layer, up to kMaxFileDepthLayers; Z is decoded as the main depth.
+/// - Separately peeled flat parts: a part that holds none of the main AOVs, of the same
+///   stereo view, with a depth channel of its own (the main depth's channel name, `Z`,
+///   `depth`, `Depth.Z`) or the main position's channel names: one layer per part, in
+///   part order.
+/// Layers are returned flat AOVs first, then deep samples, then parts; a layer in which no
+/// pixel holds a surface is dropped, and beyond kMaxFileDepthLayers the rest are dropped
+/// (both said in the report). Pixels whose depth is NaN, inf, ≤ 0 or ≥ 1e10, or whose
+/// position is non-finite or exactly 0, are empty (the sky rules of design.md). A layer
+/// whose part has another data window than the frame's, an unreadable or truncated channel,
+/// or a depth ramp of unknown range is an error naming the file, part and channel. No
+/// layer at all is not an error (`dst` empty). `report` (optional) gets one line per
+/// layer kept or dropped and notes; `dst` is only assigned on success.
+Status read_depth_layers(std::vector<DepthLayer>& dst, const Frame& frame, const std::string& path,
+                         const ReadOptions& options = {}, std::string* report = nullptr);
 
 /// Options for write_result().
 struct WriteOptions {
