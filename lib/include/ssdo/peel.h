@@ -110,6 +110,16 @@ struct PeelInputs {
     bool first_layer = true;
     /// Further depth layers (moved in by io; each must match the frame's data window).
     std::vector<DepthLayer> layers;
+    /// Extra views: frames of the same scene from other cameras (read_frame() of another
+    /// render of the same shot, each with its own camera and data window). Each view's
+    /// first layer is triangulated in its own camera space exactly as the frame's own (the
+    /// same SurfaceOptions), then carried into the frame's camera space by
+    /// frame.world_to_camera · view.world_to_camera⁻¹, composed and applied in double
+    /// (camera to camera, never through float world coordinates). A view shows the sides
+    /// and backs the frame's camera does not see: the hidden occluders of the file comment.
+    /// Not owned; only read during build_occluders(). A view that fails Frame::validate()
+    /// or whose camera pose is not invertible is an error naming the view's index.
+    std::vector<const Frame*> views;
     /// A world-space mesh (e.g. from load_mesh(), or the built-in scene's). Not owned; only
     /// read during build_occluders(). Triangles with a non-finite vertex (after the
     /// transform) or zero area are dropped and counted in OccluderStats; an index out of
@@ -127,6 +137,7 @@ struct OccluderStats {
     std::uint64_t first_layer_triangles = 0;  ///< from the frame's own layer
     std::uint64_t shell_triangles = 0;        ///< thickness shell: back copy + side walls
     std::uint64_t layer_triangles = 0;        ///< from PeelInputs::layers, all together
+    std::uint64_t view_triangles = 0;         ///< from PeelInputs::views, all together
     std::uint64_t mesh_triangles = 0;         ///< from PeelInputs::mesh, after cleaning
     std::uint64_t dropped_triangles = 0;      ///< mesh triangles dropped (non-finite / degenerate)
     double build_seconds = 0;                 ///< wall time of the whole build
@@ -179,6 +190,13 @@ Status first_layer_surface(Mesh& dst, const Frame& frame, const SurfaceOptions& 
 Status layer_surface(Mesh& dst, const Frame& frame, const DepthLayer& layer, const SurfaceOptions& opt = {},
                      int nthreads = 0);
 
+/// Triangulates the first layer of `view` (another camera's frame of the same scene, see
+/// PeelInputs::views) in its own camera space and carries it into `frame`'s camera space:
+/// the exact surface build_occluders() adds for that view, as triangles, for inspection
+/// and tests. Fails on an invalid frame or view, or a camera pose that is not invertible.
+Status view_surface(Mesh& dst, const Frame& frame, const Frame& view, const SurfaceOptions& opt = {},
+                    int nthreads = 0);
+
 /// Transforms a world-space mesh into `camera`'s space (in double) into `dst`, dropping
 /// triangles with a non-finite vertex or zero area (their number into `*dropped` when
 /// given). Fails (naming the index) on sizes that do not match or an index out of range.
@@ -209,8 +227,8 @@ struct MeshLoadInfo {
 Status load_mesh(Mesh& dst, const std::string& path, MeshLoadInfo* info = nullptr);
 
 /// Builds the occluders of `frame` from the sources `in` selects, in camera space: the
-/// first layer (and its optional thickness shell), every further layer, and the mesh,
-/// as separate geometries of one committed scene. `nthreads` also bounds Embree's build
+/// first layer (and its optional thickness shell), every further layer, every extra
+/// view's first layer, and the mesh, as separate geometries of one committed scene. `nthreads` also bounds Embree's build
 /// threads. Fails without Embree (SSDO_WITH_EMBREE), on an empty selection, a layer whose
 /// size differs from the frame's, an invalid frame or option, or a mesh index out of
 /// range; on failure `dst` is left empty.

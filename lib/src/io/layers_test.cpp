@@ -467,3 +467,82 @@ TEST(DepthLayers, BadLayersAreRefusedOrDropped)
     EXPECT_FALSE(st);
     EXPECT_NE(st.message().find("nope.exr"), std::string::npos) << st.message();
 }
+
+TEST(DepthLayers, FileLayersAndViewAgainstReference)
+{
+    // The pillars scene (as Peel.PillarsLayersAndMeshAgainstReference): the depth buffer
+    // takes the thin pillars for thick walls. Its second surface read from a Zback channel,
+    // and a second camera's render of the same scene, against the brute-force reference.
+    ssdo_test::TempDir dir;
+    Pillars p = make_pillars(dir, 200, 150);
+    const Flat zback = with_channel(p.flat, "Zback", p.hits.z2);
+    write_parts(dir.file("zback.exr"), {{"rgba", &zback, nullptr, {}}});
+    Frame f;
+    ASSERT_TRUE(read_frame(f, dir.file("zback.exr")));
+    std::vector<DepthLayer> layers;
+    ASSERT_TRUE(read_depth_layers(layers, f, dir.file("zback.exr")));
+    ASSERT_EQ(layers.size(), 1u);
+
+    // The second view: from the right and higher, through write_scene_exr / read_frame as
+    // the CLI's --view reads it (its own camera from its own file).
+    Scene vs = p.scene;
+    vs.camera = Camera::perspective_fov(200, 150, 55.0, ssdo_test::look_at({3.5, 2.4, 2.5}, {0, 1.2, -1.6}, {0, 1, 0}));
+    SceneRender vr;
+    ASSERT_TRUE(render_scene(vr, vs));
+    ASSERT_TRUE(write_scene_exr(dir.file("view.exr"), vr, vs));
+    Frame view;
+    ASSERT_TRUE(read_frame(view, dir.file("view.exr")));
+
+    const Environment env = Environment::constant(p.scene.sky[0], p.scene.sky[1], p.scene.sky[2]);
+    ReferenceOptions ro;
+    ro.samples = 256;
+    Result ref;
+    ASSERT_TRUE(reference_compute(ref, f, p.scene, env, Settings{}, ro));
+    const auto m = ssdo_test::interior_mask(f);
+
+    enum { kPlain, kFirst, kFile, kView, kFileView, kMesh, kCount };
+    const char* names[kCount] = {"plain", "first layer", "2 layers (file)", "first + view", "2 layers + view", "mesh"};
+    Occluders occ[kCount];
+    PeelInputs in[kCount];
+    in[kFile].layers = layers;
+    in[kView].views = {&view};
+    in[kFileView].layers = layers;
+    in[kFileView].views = {&view};
+    in[kMesh].first_layer = false;
+    in[kMesh].mesh = &p.scene.mesh;
+    for (int k = kFirst; k < kCount; ++k)
+        ASSERT_TRUE(build_occluders(occ[k], f, in[k]));
+    double def[kCount], low[kCount];
+    for (int pass = 0; pass < 2; ++pass) {
+        const Settings s = pass == 0 ? Settings{} : precise();
+        double* e = pass == 0 ? def : low;
+        for (int k = 0; k < kCount; ++k) {
+            Result r;
+            ASSERT_TRUE(k == kPlain ? compute(r, f, env, s) : compute(r, f, env, s, occ[k]));
+            e[k] = ssdo_test::rmse(r.ao, ref.ao, 1, m);
+        }
+        std::string line;
+        for (int k = 0; k < kCount; ++k) {
+            char b[64];
+            std::snprintf(b, sizeof b, "%s%s %.4f", k ? ", " : "", names[k], e[k]);
+            line += b;
+        }
+        RecordProperty(pass == 0 ? "pillars_file_view_defaults" : "pillars_file_view_low_noise", line);
+        std::printf("pillars AO rmse %s: %s\n", pass == 0 ? "defaults " : "low noise", line.c_str());
+    }
+    // Measured (200×150): defaults plain 0.0353, first layer 0.0253, 2 layers (file)
+    // 0.0184, first + view 0.0190, 2 layers + view 0.0191, mesh 0.0166; low noise 0.0316,
+    // 0.0218, 0.0107, 0.0132, 0.0118, 0.0071 — the file's layer gives exactly the in-memory
+    // 2-layer numbers of Peel.PillarsLayersAndMeshAgainstReference (the same layer, see
+    // FileLayersEqualInMemoryLayers). The view sees the pillars' sides and closes them:
+    // 40 % of the first layer's error goes. With the back faces already known it adds a
+    // little error of its own (0.0107 → 0.0118): a view surface ends at its own pixel
+    // borders, up to half a view pixel beyond the true silhouette, which from the frame's
+    // camera is a sliver of false occluder at each pillar edge. Bounds with ~10 % room
+    // for the sampling noise (over ~10⁴ pixels an rmse moves by ~1 %):
+    EXPECT_LT(low[kFile], 0.6 * low[kFirst]);
+    EXPECT_LT(low[kView], 0.75 * low[kFirst]) << "the second view does not reduce the error";
+    EXPECT_LT(low[kFileView], 0.65 * low[kFirst]);
+    EXPECT_LT(def[kView], def[kFirst]);
+    EXPECT_GT(low[kFirst], low[kMesh]);
+}

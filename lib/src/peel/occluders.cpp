@@ -193,11 +193,40 @@ Status check_inputs(const Frame& frame, const PeelInputs& in)
 {
     if (Status s = frame.validate(); !s)
         return s.with_context("frame");
-    if (!in.first_layer && in.layers.empty() && !in.mesh)
-        return Status::Error("nothing to build occluders from (no first layer, no further layer, no mesh)");
+    if (!in.first_layer && in.layers.empty() && in.views.empty() && !in.mesh)
+        return Status::Error("nothing to build occluders from (no first layer, no further layer, no view, no mesh)");
     if (!(in.thickness >= 0 && in.thickness <= 1e30f))
         return Status::Error("thickness " + std::to_string(in.thickness) + " is not in [0, 1e30]");
     return detail::validate_surface_options(in.surface);
+}
+
+// The first layer of `view` triangulated in its own camera space, its vertices carried
+// into `frame`'s camera space by frame.w2c · view.w2c⁻¹ (composed and applied in double).
+Status view_quads(detail::QuadMesh& q, const Frame& frame, const Frame& view, const SurfaceOptions& opt,
+                  int nthreads)
+{
+    if (Status s = view.validate(); !s)
+        return s;
+    Mat4d inv;
+    if (!mat4_inverse(view.camera.world_to_camera, inv))
+        return Status::Error("its camera's world-to-camera transform is not invertible");
+    const Mat4d m = mat4_mul(frame.camera.world_to_camera, inv);
+    for (double v : m)
+        if (!std::isfinite(v))
+            return Status::Error("its camera-to-frame transform is not finite");
+    if (Status s = detail::triangulate_layer(q, view.camera, detail::first_layer_view(view), opt, 0.0f, nthreads,
+                                             nullptr);
+        !s)
+        return s;
+    float* v = q.vertices.data();
+    const std::size_t nv = q.vertices.size() / 3;
+    for (std::size_t i = 0; i < nv; ++i) {  // a few multiply-adds per vertex: not worth threads
+        const double x = v[3 * i], y = v[3 * i + 1], z = v[3 * i + 2];
+        for (int r = 0; r < 3; ++r)
+            v[3 * i + std::size_t(r)] = float(m[std::size_t(4 * r)] * x + m[std::size_t(4 * r + 1)] * y +
+                                              m[std::size_t(4 * r + 2)] * z + m[std::size_t(4 * r + 3)]);
+    }
+    return Status::OK();
 }
 
 Status build_impl(std::shared_ptr<Occluders::Impl>& out, const Frame& frame, const PeelInputs& in, int nthreads)
@@ -239,6 +268,17 @@ Status build_impl(std::shared_ptr<Occluders::Impl>& out, const Frame& frame, con
         layers.push_back(std::move(q));
         names.push_back("depth layer '" + layer.name + "'");
     }
+    for (std::size_t k = 0; k < in.views.size(); ++k) {
+        const std::string what = "view " + std::to_string(k);
+        if (!in.views[k])
+            return Status::Error(what + ": null frame");
+        detail::QuadMesh q;
+        if (Status s = view_quads(q, frame, *in.views[k], in.surface, nthreads); !s)
+            return s.with_context(what);
+        st.view_triangles += 2 * q.count();
+        layers.push_back(std::move(q));
+        names.push_back(what);
+    }
     Mesh mesh;
     if (in.mesh) {
         std::size_t nonfinite = 0, degenerate = 0;
@@ -247,7 +287,8 @@ Status build_impl(std::shared_ptr<Occluders::Impl>& out, const Frame& frame, con
         st.mesh_triangles = mesh.triangles();
         st.dropped_triangles = nonfinite + degenerate;
     }
-    impl->triangles = st.first_layer_triangles + st.shell_triangles + st.layer_triangles + st.mesh_triangles;
+    impl->triangles =
+        st.first_layer_triangles + st.shell_triangles + st.layer_triangles + st.view_triangles + st.mesh_triangles;
 
 #if SSDO_WITH_EMBREE
     // Embree's build threads are its own; `nthreads` bounds them like ours.
@@ -284,6 +325,25 @@ Status build_impl(std::shared_ptr<Occluders::Impl>& out, const Frame& frame, con
 }
 
 }  // namespace
+
+Status view_surface(Mesh& dst, const Frame& frame, const Frame& view, const SurfaceOptions& opt, int nthreads)
+{
+    try {
+        if (Status s = frame.validate(); !s)
+            return s.with_context("view surface: frame");
+        if (Status s = detail::validate_surface_options(opt); !s)
+            return s.with_context("view surface");
+        detail::QuadMesh q;
+        if (Status s = view_quads(q, frame, view, opt, nthreads); !s)
+            return s.with_context("view surface");
+        dst = detail::quads_to_mesh(std::move(q));
+        return Status::OK();
+    } catch (const std::bad_alloc&) {
+        return Status::Error("view surface: out of memory");
+    } catch (const std::exception& e) {
+        return Status::Error(std::string("view surface: ") + e.what());
+    }
+}
 
 Status build_occluders(Occluders& dst, const Frame& frame, const PeelInputs& in, int nthreads)
 {

@@ -8,6 +8,7 @@
 #include <ssdo/scene.h>
 
 #include "analytic_scene.h"
+#include "scene/test_scenes.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -636,4 +637,85 @@ TEST(Peel, LoadMeshBadFiles)
     EXPECT_EQ(info.dropped_nonfinite, 1u);
     EXPECT_EQ(info.dropped_degenerate, 2u);  // repeated index; collinear (0,0,0)-(1,0,0)-(2,0,0)
     EXPECT_EQ(m.indices, (std::vector<std::uint32_t>{0, 1, 2}));
+}
+
+TEST(Peel, ExtraViewsAreCarriedIntoTheFramesCamera)
+{
+    SceneFrame sf = make_scene_frame("pillars", 64, 48);
+    const Frame& f = sf.frame;
+    // The frame as its own extra view: the same surface as the first layer, carried
+    // through frame.w2c · frame.w2c⁻¹ (the identity to double rounding): equal to float
+    // rounding of coordinates ~5 (a few 1e-7).
+    Mesh self, first;
+    ASSERT_TRUE(view_surface(self, f, f));
+    ASSERT_TRUE(first_layer_surface(first, f));
+    EXPECT_EQ(self.indices, first.indices);
+    ASSERT_EQ(self.vertices.size(), first.vertices.size());
+    for (size_t k = 0; k < self.vertices.size(); ++k)
+        ASSERT_NEAR(self.vertices[k], first.vertices[k], 1e-5f * std::fmax(1.0f, std::fabs(first.vertices[k])))
+            << "vertex coordinate " << k;
+
+    // Another camera (from the right, higher). Its points, carried into the frame's camera
+    // space, lie on the scene's mesh there: a ray from the frame's camera towards one meets
+    // the mesh at it (or in front of it, where the frame's camera sees something else).
+    Scene vs = sf.scene;
+    vs.camera = Camera::perspective_fov(64, 48, 55.0, ssdo_test::look_at({3.5, 2.4, 2.5}, {0, 1.2, -1.6}, {0, 1, 0}));
+    SceneRender vr;
+    ASSERT_TRUE(render_scene(vr, vs));
+    Frame view;
+    ASSERT_TRUE(scene_frame(view, vr, vs));
+    PeelInputs in;
+    in.views.push_back(&view);
+    Occluders occ;
+    ASSERT_TRUE(build_occluders(occ, f, in));
+    EXPECT_GT(occ.stats().view_triangles, 0u);
+    EXPECT_EQ(occ.triangles(), occ.stats().first_layer_triangles + occ.stats().view_triangles);
+    // Each view pixel's point, in the frame's camera space, on the ray from the frame's
+    // camera: the first hit against the true mesh is at or before it.
+    Mat4d inv;
+    ASSERT_TRUE(mat4_inverse(view.camera.world_to_camera, inv));
+    const Mat4d m = mat4_mul(f.camera.world_to_camera, inv);
+    PeelInputs mesh_in;
+    mesh_in.first_layer = false;
+    mesh_in.mesh = &sf.scene.mesh;
+    Occluders mesh;
+    ASSERT_TRUE(build_occluders(mesh, f, mesh_in));
+    size_t checked = 0, off = 0;
+    for (size_t i = 0; i < view.pixels(); i += 7) {
+        if (!view.valid[i])
+            continue;
+        const float* q = &view.position[3 * i];
+        float p[3];
+        for (int r = 0; r < 3; ++r)
+            p[r] = float(m[size_t(4 * r)] * q[0] + m[size_t(4 * r + 1)] * q[1] + m[size_t(4 * r + 2)] * q[2] +
+                         m[size_t(4 * r + 3)]);
+        const float len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+        const float d[3] = {p[0] / len, p[1] / len, p[2] / len}, o[3] = {0, 0, 0};
+        float t = 0;
+        ++checked;
+        if (!mesh.intersect(o, d, 0, 1e30f, t) || t > len * (1 + 1e-4f))
+            ++off;  // the view's point is not on the mesh as the frame's camera sees it
+    }
+    EXPECT_GT(checked, 100u);
+    EXPECT_EQ(off, 0u);
+
+    // Bad views: null, invalid, singular pose.
+    in.views = {nullptr};
+    Status st = build_occluders(occ, f, in);
+    EXPECT_FALSE(st);
+    EXPECT_NE(st.message().find("view 0"), std::string::npos) << st.message();
+    Frame bad = view;
+    bad.normal.clear();
+    in.views = {&view, &bad};
+    st = build_occluders(occ, f, in);
+    EXPECT_FALSE(st);
+    EXPECT_NE(st.message().find("view 1"), std::string::npos) << st.message();
+    Frame singular = view;
+    singular.camera.world_to_camera = Mat4d{};
+    EXPECT_FALSE(view_surface(self, f, singular));
+    // Views alone are a selection.
+    PeelInputs only;
+    only.first_layer = false;
+    only.views = {&view};
+    EXPECT_TRUE(build_occluders(occ, f, only));
 }
