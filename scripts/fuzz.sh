@@ -22,6 +22,7 @@ fi
 if [ -z "$CXX_CLANG" ] || ! echo 'int main(){}' | "$CXX_CLANG" -x c++ -fsanitize=fuzzer-no-link -c -o /dev/null - 2>/dev/null; then
   echo "fuzz: clang with libFuzzer is needed: apt-get install -y clang-14 libclang-rt-14-dev" >&2
   if [ "$(id -u)" -eq 0 ] && [ "${FUZZ_NO_INSTALL:-0}" != 1 ]; then
+    apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends clang-14 libclang-rt-14-dev >/dev/null
     CXX_CLANG=clang++-14
   else

@@ -254,6 +254,68 @@ TEST(HardBadFiles, ConsistentHeaderOverTheLimitNamesIt)
     }
 }
 
+// A string attribute declaring 1.75 GB in a 2 KB file (what tests/fuzz found first:
+// OpenEXR 3.1 allocates and zero-fills the declared size before the read fails). The
+// read must fail naming the file without the reader's peak memory following the lie.
+TEST(HardBadFiles, HugeStringAttributeTinyFile)
+{
+    ssdo_test::TempDir dir;
+    const std::string good = dir.file("good.exr");
+    ASSERT_EQ(make_scene_file(good, 16, 12), "");
+    std::string b = hard::read_bytes(good);
+    const ExrLayout L = hard::parse_exr(b);
+    ASSERT_TRUE(L.ok) << L.error;
+    const ExrLayout::Attr* victim = nullptr;
+    for (const ExrLayout::Attr& a : L.attrs)
+        if (a.type == "string")
+            victim = &a;
+    ASSERT_NE(victim, nullptr) << "no string attribute to patch";
+    const std::int32_t lie = 1751318535;
+    std::memcpy(&b[victim->value_offset - 4], &lie, 4);
+    const std::string path = dir.file("lie.exr");
+    hard::write_bytes(path, b);
+    expect_error(path, {}, "string attribute of 1.75 GB");
+    const hard::ChildRead c = hard::read_in_child(path);
+    ASSERT_TRUE(c.exited) << "the child died (signal " << c.signal << "): " << c.output;
+    EXPECT_EQ(c.output.rfind("ERROR " + path + ": ", 0), 0u) << c.output;
+    if (!hard::under_asan())
+        EXPECT_LT(c.peak_rss_kb, 400 * 1024) << "a " << b.size() << "-byte file took " << c.peak_rss_kb / 1024
+                                             << " MB to refuse: " << c.output;
+}
+
+// A channel list that ends early (an empty name where the second channel was), with an
+// "attribute" hidden in the rest of its declared bytes: a string declaring 1.75 GB.
+// OpenEXR reads channel entries until the empty name and then takes the hidden bytes for
+// the next attribute; the declared sizes say otherwise. The read must fail naming the
+// file, without following the hidden allocation.
+TEST(HardBadFiles, ChannelListEndsEarlyHidingAnAttribute)
+{
+    ssdo_test::TempDir dir;
+    const std::string good = dir.file("good.exr");
+    ASSERT_EQ(make_scene_file(good, 16, 12), "");
+    std::string b = hard::read_bytes(good);
+    const ExrLayout L = hard::parse_exr(b);
+    ASSERT_TRUE(L.ok) << L.error;
+    const ExrLayout::Attr* ch = L.find("channels");
+    ASSERT_NE(ch, nullptr);
+    const size_t first = ch->value_offset;
+    const size_t second = b.find('\0', first) + 1 + 16;  // past the first entry: name, 0, 16 bytes
+    std::string hidden("\0evil\0string\0", 13);
+    const std::int32_t lie = 1751318535;
+    hidden.append(reinterpret_cast<const char*>(&lie), 4);
+    ASSERT_LT(second + hidden.size(), ch->value_offset + ch->size);
+    b.replace(second, hidden.size(), hidden);
+    const std::string path = dir.file("hidden.exr");
+    hard::write_bytes(path, b);
+    expect_error(path, {}, "channel list ending early");
+    const hard::ChildRead c = hard::read_in_child(path);
+    ASSERT_TRUE(c.exited) << "the child died (signal " << c.signal << "): " << c.output;
+    EXPECT_EQ(c.output.rfind("ERROR " + path + ": ", 0), 0u) << c.output;
+    if (!hard::under_asan())
+        EXPECT_LT(c.peak_rss_kb, 400 * 1024) << "a " << b.size() << "-byte file took " << c.peak_rss_kb / 1024
+                                             << " MB to refuse: " << c.output;
+}
+
 // Windows that overflow int arithmetic, are inverted, or are huge in one direction only,
 // patched into a 16×12 file. Each read runs in a child (under RLIMIT_AS = 2 GB without
 // AddressSanitizer) and must end normally: an error naming the file, or — for a window

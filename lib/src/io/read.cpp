@@ -12,6 +12,7 @@
 
 #include "io/aov.h"
 #include "io/camera_fit.h"
+#include "io/exr_check.h"
 
 #include <OpenImageIO/imageio.h>
 
@@ -179,6 +180,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     const std::string caller_desc = opt.fallback_hfov > 0 ? "--fov " + fmt("%g", opt.fallback_hfov) + " deg"
                                                           : "--ortho-width " + fmt("%g", opt.fallback_ortho_width);
 
+    if (Status s = io::check_exr_headers(path, opt); !s) return s;  // before OpenEXR believes a size
     auto in = OIIO::ImageInput::open(path);
     if (!in)
         return Status::Error(path + ": cannot open: " + oiio_error(nullptr));

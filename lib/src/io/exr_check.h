@@ -1,0 +1,41 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// A walk over an OpenEXR file's headers before OpenImageIO / OpenEXR see it (internal).
+//
+// OpenEXR 3.1 believes what a header declares: it allocates a string attribute's declared
+// size, a preview's width × height, a string vector's element sizes, an offset table's
+// chunk count, and reads a fixed-size attribute or a channel list without checking the
+// declared size (so a lying size shifts every attribute after it) — all before it finds
+// out that the file cannot hold them. check_exr_headers() reads the headers itself, with
+// every size checked against the bytes the file has, and refuses what OpenEXR would
+// follow into a huge allocation or a misparse.
+
+#include <ssdo/io.h>
+#include <ssdo/status.h>
+
+#include <string>
+
+namespace ssdo {
+namespace io {
+
+/// Checks the headers of `path` when it is an OpenEXR file (magic 0x762f3101; any other
+/// file, or one that cannot be opened, passes: the reader reports those). Single- and
+/// multi-part, scanline, tiled (one level, mipmap, ripmap) and deep parts. Refused, with
+/// "PATH: what is wrong":
+/// - a header that ends before the file's headers do, an unknown format version or flag;
+/// - an attribute whose declared size is negative or larger than the rest of the file, a
+///   fixed-size attribute (box2i, v3f, m44d, int, compression, tiledesc, ...) whose size
+///   disagrees with its type, a channel list whose entries do not end exactly at its
+///   declared size, a preview / string vector / float vector whose content disagrees with
+///   its declared size, an attribute name longer than 255 characters;
+/// - a data or display window that is empty, inverted or beyond ±2^30 (OpenEXR's bound);
+///   a data window over `opt.max_pixels`; a tile over `opt.max_pixels`; an unknown
+///   compression, part type, level or rounding mode;
+/// - a chunkCount that disagrees with the data window, compression and tiling, and an
+///   offset table (every part's chunk count × 8 bytes) that the file is too short to hold.
+/// Reads only the headers (streamed, never more than a channel entry or a small value at
+/// once), so its cost does not depend on what the header declares.
+Status check_exr_headers(const std::string& path, const ReadOptions& opt);
+
+}  // namespace io
+}  // namespace ssdo
