@@ -174,9 +174,41 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     ssdo::Result result;
     ssdo::Counters counters;
     // Visibility: the depth buffer, or Embree against surfaces rebuilt from the depth
-    // layer (--peel layers) or the user's mesh (--peel mesh; auto = mesh when given).
-    const std::string peel = opt.peel == "auto" ? (mesh ? "mesh" : "off") : opt.peel;
-    std::string visibility = "depth buffer";
+    // layers (--peel layers: the frame's own, the further layers its file carries, and
+    // the first layers of --view renders from other cameras) or the user's mesh (--peel
+    // mesh). auto = mesh when given, else layers when the file has further layers or a
+    // --view is given, else off.
+    std::vector<ssdo::DepthLayer> file_layers;
+    std::vector<ssdo::Frame> views;
+    if (!opt.reference && (opt.peel == "layers" || (opt.peel == "auto" && !mesh))) {
+        std::string layers_report;
+        if (auto st = ssdo::read_depth_layers(file_layers, frame, job.in, opt.read, &layers_report); !st)
+            return failed(job.in, st);
+        if (opt.verbosity >= 2)
+            std::printf("%s", layers_report.c_str());
+        // A view brings its own camera: a --camera-matrix given for the frame is not its.
+        ssdo::ReadOptions view_read = opt.read;
+        view_read.use_camera_pose = false;
+        for (const std::string& v : opt.views) {
+            const std::string path =
+                job.sequence && has_frame_pattern(v) ? expand_frame(v, job.frame, opt.frame_padding) : v;
+            views.emplace_back();
+            if (auto st = ssdo::read_frame(views.back(), path, view_read); !st)
+                return failed(path, st.with_context("--view"));
+        }
+    }
+    std::string peel = opt.peel, why;
+    if (peel == "auto") {
+        peel = mesh ? "mesh" : (!file_layers.empty() || !views.empty()) ? "layers" : "off";
+        if (mesh)
+            why = "auto: --mesh given; ";
+        else if (peel == "layers")
+            why = std::string("auto: ") + (file_layers.empty() ? "" : "the file has further depth layers") +
+                  (file_layers.empty() || views.empty() ? "" : " and ") + (views.empty() ? "" : "--view given") + "; ";
+    }
+    std::string visibility = peel == "off" && opt.peel == "auto"
+                                 ? "depth buffer (auto: no --mesh, no further depth layer in the file, no --view)"
+                                 : "depth buffer";
     if (opt.reference) {
         // Ground truth by brute force against the mesh. Its bounce needs the scene's light
         // sources, which a mesh file does not carry: the reference gives AO and direct.
@@ -200,17 +232,29 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     } else {
         ssdo::PeelInputs in;
         in.thickness = opt.peel_thickness;
+        std::string sources = "first layer";
         if (peel == "mesh") {
             in.first_layer = false;
             in.mesh = mesh;
+            sources = "mesh " + opt.mesh;
+        } else {
+            in.layers = std::move(file_layers);
+            for (const ssdo::Frame& v : views)
+                in.views.push_back(&v);
+            if (!in.layers.empty())
+                sources += " + " + std::to_string(in.layers.size()) + " file layer" + (in.layers.size() > 1 ? "s" : "");
+            if (!views.empty())
+                sources += " + " + std::to_string(views.size()) + " view" + (views.size() > 1 ? "s" : "");
         }
         ssdo::Occluders occ;
         if (auto st = ssdo::build_occluders(occ, frame, in, nthreads); !st)
             return failed(job.in, st);
         if (auto st = ssdo::compute(result, frame, env, opt.settings, occ, nthreads, &counters); !st)
             return failed(job.in, st);
-        visibility = "peel " + peel + " (" + std::to_string(occ.triangles()) + " primitives)";
+        visibility = "peel " + peel + " (" + why + sources + ", " + std::to_string(occ.triangles()) + " triangles)";
     }
+    if (opt.verbosity >= 2)
+        std::printf("%s: visibility: %s\n", job.in.c_str(), visibility.c_str());
     ssdo::WriteOptions wo = opt.write;
     wo.metadata.push_back({"ssdo/visibility", visibility});
     wo.metadata.push_back({"ssdo/settings", opt.settings.to_string()});

@@ -291,13 +291,18 @@ const std::vector<OptionDef>& table()
                                "(OBJ/PLY) for --peel mesh and --reference",
          [](Options& o, const std::string& v) { o.mesh = v; return std::string(); }},
         {"--peel", "off|layers|mesh|auto", "auto",
-         "Embree visibility: the depth layer rebuilt as surfaces, or --mesh; auto = mesh if given, else off",
+         "Embree visibility: layers = the frame's depth layer, the further layers in its file (Zback, Z2, "
+         "Pback, deep samples, peeled parts) and the --view renders, rebuilt as surfaces; mesh = --mesh; "
+         "auto = mesh if given, else layers if the file has further layers or a --view is given, else off",
          [](Options& o, const std::string& v) {
              if (v != "off" && v != "layers" && v != "mesh" && v != "auto")
                  return std::string("--peel takes off, layers, mesh or auto, got '") + v + "'";
              o.peel = v;
              return std::string();
          }},
+        {"--view", "FILE", "", "repeatable: another render of the same frame from another camera (its own camera "
+                               "from its file; # / %04d follow the frame) whose first layer --peel layers adds",
+         [](Options& o, const std::string& v) { o.views.push_back(v); return std::string(); }},
         {"--peel-thickness", "W", "0", "thickness of the rebuilt depth layer, world units (0 = a thin surface)",
          [](Options& o, const std::string& v) {
              auto e = parse_float(v, o.peel_thickness, "--peel-thickness");

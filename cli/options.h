@@ -49,6 +49,7 @@ struct Options {
     // depth peeling and the ray-traced reference (Embree)
     std::string peel = "auto";  // off | layers | mesh | auto
     float peel_thickness = 0;
+    std::vector<std::string> views;  // --view: renders of the same frame from other cameras (--peel layers)
     bool reference = false;
     int reference_samples = 256;
     bool help = false, version = false;

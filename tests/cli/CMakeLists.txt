@@ -1,7 +1,7 @@
 # CLI tests: the real `ssdo` binary on files each test writes into its own temp dir.
 # Each case is a function in cli_tests.sh, run as its own ctest test.
 set(SSDO_CLI_CASES
-  peel_and_reference_from_the_cli
+  peel_and_reference_from_the_cli peel_layers_and_views_from_the_cli
   color_data_channels_untouched color_acescg_output_matches_matrix color_srgb_env_equals_linearised_float
   color_unknown_space_lists_names color_config_from_env_and_flag
   help_lists_every_option usage_errors_exit_2 scene_writes_aovs run_writes_layers

@@ -457,5 +457,78 @@ assert e_mesh * 2 < e_off, (e_off, e_mesh)
 PYEOF
 }
 
+# Further depth layers from the file (a Zback channel: the pillars' back faces, found by
+# ray casting the scene's OBJ in numpy) and a --view of the same frame from another
+# camera (the pillars at another resolution: other intrinsics, same pose), with --peel auto.
+peel_layers_and_views_from_the_cli() {
+  "$SSDO" scene pillars --size 120x90 -o "$T/p.exr" --mesh "$T/p.obj" -q || fail scene
+  "$SSDO" scene pillars --size 160x120 -o "$T/v.exr" -q || fail "view scene"
+  cat > "$T/zback.py" <<'PYEOF'
+import sys, numpy as np, OpenImageIO as oiio
+src, obj, dst = sys.argv[1:4]
+inp = oiio.ImageInput.open(src); spec = inp.spec(); px = inp.read_image("float"); inp.close()
+names = list(spec.channelnames)
+P = np.stack([px[..., names.index("P." + c)] for c in "XYZ"], -1).astype(np.float64)
+Z = px[..., names.index("Z")]
+eye = np.linalg.inv(np.array(spec.getattribute("worldToCamera"), dtype=np.float64).reshape(4, 4))[3, :3]
+V, F = [], []
+for line in open(obj):
+    t = line.split()
+    if t and t[0] == "v": V.append([float(x) for x in t[1:4]])
+    if t and t[0] == "f": F.append([int(x.split("/")[0]) - 1 for x in t[1:4]])
+V, F = np.array(V), np.array(F)
+fg = np.isfinite(Z) & (Z < 1e9)
+d = (P - eye)[fg]  # the first hit is at s = 1 along eye + s·d
+a, e1, e2 = V[F[:, 0]], V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]
+best = np.full(d.shape[0], np.inf)
+for k in range(len(F)):  # Moller-Trumbore, every ray against one triangle
+    h = np.cross(d, e2[k]); det = h @ e1[k]; ok = np.abs(det) > 1e-12
+    inv = np.where(ok, 1 / np.where(ok, det, 1), 0); sv = eye - a[k]; u = (h @ sv) * inv
+    q = np.cross(sv, e1[k]); v = (d @ q) * inv; s = (q @ e2[k]) * inv
+    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (s > 1 + 1e-4)
+    best = np.where(hit & (s < best), s, best)
+Zb = np.full(Z.shape, np.inf, np.float32)
+Zb[fg] = np.where(np.isfinite(best), best * Z[fg], np.inf)  # planar depth scales with s
+if sys.argv[4:] == ["nan"]: Zb[:] = np.nan
+spec2 = oiio.ImageSpec(spec); spec2.nchannels = spec.nchannels + 1
+spec2.channelnames = tuple(names + ["Zback"]); spec2.channelformats = ()
+o = oiio.ImageOutput.create(dst); assert o.open(dst, spec2); assert o.write_image(np.concatenate([px, Zb[..., None]], -1)); o.close()
+assert np.isfinite(Zb).sum() > 200 or sys.argv[4:] == ["nan"], np.isfinite(Zb).sum()
+PYEOF
+  $PY "$T/zback.py" "$T/p.exr" "$T/p.obj" "$T/pz.exr" || fail "writing Zback"
+  $PY "$T/zback.py" "$T/p.exr" "$T/p.obj" "$T/pnan.exr" nan || fail "writing a NaN Zback"
+  "$SSDO" "$T/p.exr" -o "$T/ref.exr" --reference --mesh "$T/p.obj" --effects ao -q || fail reference
+  "$SSDO" "$T/p.exr" -o "$T/first.exr" --peel layers --effects ao -q || fail "first layer"
+  out=$("$SSDO" "$T/pz.exr" -o "$T/layers.exr" --effects ao -v) || fail "peel auto with Zback"
+  grep -q "1 further depth layer" <<<"$out" || fail "-v does not report the Zback layer: $out"
+  grep -q "visibility: peel layers (auto: the file has further depth layers; first layer + 1 file layer" <<<"$out" \
+    || fail "-v does not say auto chose layers: $out"
+  out=$("$SSDO" "$T/pz.exr" --view "$T/v.exr" -o "$T/view.exr" --effects ao -v) || fail "peel auto with --view"
+  grep -q "first layer + 1 file layer + 1 view" <<<"$out" || fail "-v does not report the view: $out"
+  out=$("$SSDO" "$T/p.exr" -o "$T/auto.exr" --effects ao -v) || fail "peel auto, nothing to peel"
+  grep -q "visibility: depth buffer (auto:" <<<"$out" || fail "auto without layers should be off: $out"
+  out=$("$SSDO" "$T/pnan.exr" -o "$T/nan.exr" --effects ao -v) || fail "an all-NaN Zback must not fail"
+  grep -q "dropped 'Zback'" <<<"$out" || fail "the NaN layer is not reported as dropped: $out"
+  grep -q "visibility: depth buffer (auto:" <<<"$out" || fail "a dropped layer must leave auto off: $out"
+  err=$("$SSDO" "$T/p.exr" --view "$T/missing.exr" -o "$T/x.exr" -q 2>&1); [ $? -eq 1 ] || fail "a missing --view must fail the frame"
+  grep -q "missing.exr" <<<"$err" || fail "the error does not name the view: $err"
+  $PY - "$T" <<'PYEOF' || fail "layers / view metadata or errors"
+import sys, OpenImageIO as oiio, numpy as np
+T = sys.argv[1]
+def load(n):
+    i = oiio.ImageInput.open(f"{T}/{n}.exr"); s = i.spec(); ch = list(s.channelnames)
+    return i.read_image("float")[..., ch.index("SSAO.Y")], s.get_string_attribute("ssdo/visibility")
+ref, _ = load("ref")
+e = {}
+for n in ("first", "layers", "view", "auto"):
+    a, vis = load(n); e[n] = float(np.sqrt(np.mean((a - ref) ** 2))); print(n, round(e[n], 4), vis)
+    assert vis.startswith({"first": "peel layers (first layer,", "layers": "peel layers (auto:", "view": "peel layers (auto:",
+                           "auto": "depth buffer (auto:"}[n]), vis
+# Measured: depth buffer 0.150, first layer 0.0436, + Zback 0.0404, + Zback + view 0.0277.
+assert e["layers"] < e["first"] < e["auto"], e
+assert e["view"] < 0.9 * e["layers"], e
+PYEOF
+}
+
 "$case_name"
 echo "PASS: $case_name"
