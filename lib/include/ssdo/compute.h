@@ -42,7 +42,10 @@ Status compute(Result& dst, const Frame& frame, const Environment& env, const Se
 /// (built for this frame: same data window and camera) instead of the depth-buffer line
 /// test; line_steps and range_check then do not apply (the occluders' thickness model
 /// does), and a bounce sender is the hit point where the first layer shows it, nothing
-/// where it is hidden. Fails when `occluders` is empty or was built for another frame.
+/// where it is hidden. Fails when `occluders` is empty or was built for another frame,
+/// and when settings.estimator is not SSDO: the rays replace the SSDO estimator's
+/// per-sample depth test, and the horizon-based GTAO / visibility bitmask have none to
+/// replace (they are never silently swapped for SSDO).
 Status compute(Result& dst, const Frame& frame, const Environment& env, const Settings& settings,
                const Occluders& occluders, int nthreads = 0, Counters* counters = nullptr);
 

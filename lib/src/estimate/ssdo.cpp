@@ -458,6 +458,9 @@ Status compute(Result& dst, const Frame& frame, const Environment& env, const Se
 Status compute(Result& dst, const Frame& frame, const Environment& env, const Settings& settings,
                const Occluders& occluders, int nthreads, Counters* counters)
 {
+    if (settings.estimator != Settings::Estimator::SSDO)  // the rays replace SSDO's per-sample depth test only
+        return Status::Error(std::string("the depth-peel correction (Occluders) works with the SSDO estimator only, not ") +
+                             (settings.estimator == Settings::Estimator::GTAO ? "GTAO" : "the visibility bitmask"));
     try {
         return compute_impl(dst, frame, env, settings, nthreads, counters, &occluders);
     } catch (const std::bad_alloc&) {

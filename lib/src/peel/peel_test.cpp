@@ -719,3 +719,20 @@ TEST(Peel, ExtraViewsAreCarriedIntoTheFramesCamera)
     only.views = {&view};
     EXPECT_TRUE(build_occluders(occ, f, only));
 }
+
+TEST(Peel, OnlyTheSsdoEstimatorTakesOccluders)
+{
+    // The rays replace SSDO's per-sample depth test; GTAO and the visibility bitmask have
+    // none: refused, never silently run as SSDO.
+    const Frame f = corner_frame(0.0f);
+    Occluders occ;
+    ASSERT_TRUE(build_occluders(occ, f, PeelInputs{}));
+    Result r;
+    for (Settings::Estimator e : {Settings::Estimator::GTAO, Settings::Estimator::Bitmask}) {
+        Settings s;
+        s.estimator = e;
+        Status st = compute(r, f, Environment::constant(1, 1, 1), s, occ);
+        EXPECT_FALSE(st);
+        EXPECT_NE(st.message().find("SSDO estimator only"), std::string::npos) << st.message();
+    }
+}
