@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // The depth-peel correction (peel.h): ray-cast visibility against surfaces rebuilt from
 // depth layers or a mesh, against the brute-force Embree reference and closed forms;
-// the mesh loader on good and bad files; determinism.
+// the mesh loader on good and bad files; determinism; extra views; the Cycles fixture.
 #include <ssdo/compute.h>
+#include <ssdo/io.h>
 #include <ssdo/peel.h>
 #include <ssdo/reference.h>
 #include <ssdo/scene.h>
@@ -10,6 +11,8 @@
 #include "analytic_scene.h"
 #include "scene/test_scenes.h"
 #include "test_util.h"
+
+#include <OpenImageIO/imageio.h>
 
 #include <gtest/gtest.h>
 
@@ -735,4 +738,63 @@ TEST(Peel, OnlyTheSsdoEstimatorTakesOccluders)
         EXPECT_FALSE(st);
         EXPECT_NE(st.message().find("SSDO estimator only"), std::string::npos) << st.message();
     }
+}
+
+TEST(Peel, CyclesFixtureMeshAndReferenceAgainstCyclesAO)
+{
+    // The Blender Cycles fixture (tests/data/spheres.exr, 1024 spp, AO distance 1 = the
+    // default radius) with the scene's own mesh (tests/data/spheres.obj, exported with
+    // the shot): the brute-force reference and --peel mesh at default settings against
+    // Cycles' AO pass, over interior pixels (the pass is pixel-filtered, the geometry
+    // passes are not). What `ssdo tests/data/spheres.exr --reference --mesh
+    // tests/data/spheres.obj` and `... --peel mesh --mesh ...` compute.
+    Frame f;
+    ASSERT_TRUE(read_frame(f, ssdo_test::data_path("spheres.exr")));
+    Mesh mesh;
+    MeshLoadInfo info;
+    ASSERT_TRUE(load_mesh(mesh, ssdo_test::data_path("spheres.obj"), &info));
+    EXPECT_EQ(info.dropped_nonfinite + info.dropped_degenerate, 0u);
+    std::vector<float> cycles_ao(f.pixels());
+    {
+        auto in = OIIO::ImageInput::open(ssdo_test::data_path("spheres.exr"));
+        ASSERT_TRUE(in);
+        const int c = in->spec().channelindex("ViewLayer.AO.R");
+        ASSERT_GE(c, 0);
+        ASSERT_TRUE(in->read_image(0, 0, c, c + 1, OIIO::TypeFloat, cycles_ao.data()));
+    }
+    const Environment env = Environment::constant(1, 1, 1);  // the CLI's default sky; AO does not depend on it
+    const Settings s;  // defaults (radius 1)
+    Scene scene;
+    scene.mesh = mesh;
+    scene.camera = f.camera;
+    Settings rs = s;
+    rs.effects = kEffectAO;
+    ReferenceOptions ro;  // 256 rays per pixel, as the CLI's default --reference-samples
+    ro.seed = s.seed;
+    Result ref, peel, plain;
+    ASSERT_TRUE(reference_compute(ref, f, scene, env, rs, ro));
+    PeelInputs in;
+    in.first_layer = false;
+    in.mesh = &mesh;
+    Occluders occ;
+    ASSERT_TRUE(build_occluders(occ, f, in));
+    ASSERT_TRUE(compute(peel, f, env, s, occ));
+    ASSERT_TRUE(compute(plain, f, env, s));
+    const auto m = ssdo_test::interior_mask(f);
+    const double e_ref = ssdo_test::rmse(ref.ao, cycles_ao, 1, m);
+    const double e_peel = ssdo_test::rmse(peel.ao, cycles_ao, 1, m);
+    const double e_plain = ssdo_test::rmse(plain.ao, cycles_ao, 1, m);
+    std::printf("Cycles AO rmse: reference %.4f, peel mesh %.4f, depth buffer %.4f\n", e_ref, e_peel, e_plain);
+    RecordProperty("cycles_ao_rmse_reference_peelmesh_plain",
+                   std::to_string(e_ref) + " " + std::to_string(e_peel) + " " + std::to_string(e_plain));
+    // Measured here 0.0064, 0.0109, 0.0221; tests/tools/compare_cycles.py on the CLI's
+    // outputs gives 0.0065, 0.0110, 0.0223 (its silhouette mask comes from Cycles' depth
+    // pass, ssdo_test::interior_mask from the frame: a few pixels differ). The reference's is Monte-Carlo noise on both sides
+    // (256 vs 1024 rays; for AO ≈ 0.93, sqrt(p(1−p)(1/256 + 1/1024)) ≈ 0.018 unstratified,
+    // stratification brings it to the measured) plus Cycles' pixel filter: it is the floor
+    // any estimator can reach on this fixture. --peel mesh has the reference's visibility
+    // and only 16 interleaved directions a pixel, blurred. Bounds: measured + ~30 %.
+    EXPECT_LT(e_ref, 0.0085);
+    EXPECT_LT(e_peel, 0.0145);
+    EXPECT_LT(e_peel, 0.7 * e_plain) << "the mesh's visibility is not closer to Cycles than the depth buffer";
 }
