@@ -621,13 +621,22 @@ Status read_layers_impl(std::vector<DepthLayer>& dst, const Frame& frame, const 
         return s.with_context(path);
     c.ref_part = c.map[Role::Normal].found ? c.map[Role::Normal].part : 0;
     c.npix = frame.pixels();
-    if (Status s = settle_convention(c); !s)
-        return s;
+    c.position_found = c.map[Role::Position].found;
+    c.position_space = c.map[Role::Position].space;
 
     // Flat layers first (by their number along the view ray), then deep samples, then
-    // separately peeled parts (in part order).
+    // separately peeled parts (in part order). Nothing is read when there is nothing to
+    // read (the usual file, under --peel auto): a channel read decodes whole EXR blocks.
     std::vector<Candidate> cands;
     find_flat(c, cands);
+    bool needs_depth = false;
+    for (const io::PartInfo& part : c.parts)
+        needs_depth = needs_depth || part.deep;
+    for (const Candidate& cand : cands)
+        needs_depth = needs_depth || cand.kind == Candidate::FlatDepth || cand.kind == Candidate::PartDepth;
+    if (needs_depth)
+        if (Status s = settle_convention(c); !s)
+            return s;
     std::stable_sort(cands.begin(), cands.end(),
                      [](const Candidate& a, const Candidate& b) { return a.number < b.number; });
     std::vector<DepthLayer> layers;
