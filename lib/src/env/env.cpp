@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <ssdo/env.h>
 
+#include "env/fast_atan2.h"
+
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imageio.h>
 
@@ -22,6 +24,8 @@ inline float srgb_to_linear(float v)
 {
     return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
 }
+
+
 }  // namespace
 
 struct Environment::Impl {
@@ -29,24 +33,32 @@ struct Environment::Impl {
     float mean[3] = {1, 1, 1};
     Up up = Up::Y;
     double rotate = 0;  // radians
+    float rotate_turns = 0;  // the rotation in turns (rotate / 2π), for the float look-up
+    float log2_texel0 = 0;   // log2 of level 0's texel solid angle at the equator
     // Mip chain of the lat-long map: level 0 is the file, each next level halves both
     // sizes by a 2×2 box (rows weighted by their solid angle, cos(latitude)).
     std::vector<Level> levels;
 
-    void texel(const Level& L, int x, int y, float out[3]) const
+    // Bilinear look-up at (u, v) ∈ [0, 1]²: longitude wraps, latitude clamps. u, v come
+    // from lookup() in range, so the wrap is one compare each (no integer division).
+    static void bilinear(const Level& L, float u, float v, float out[3])
     {
-        x = ((x % L.w) + L.w) % L.w;  // longitude wraps
-        y = std::clamp(y, 0, L.h - 1);
-        const float* p = &L.rgb[3 * (size_t(y) * size_t(L.w) + size_t(x))];
-        out[0] = p[0], out[1] = p[1], out[2] = p[2];
-    }
-    void bilinear(const Level& L, double u, double v, float out[3]) const
-    {
-        double fx = u * L.w - 0.5, fy = v * L.h - 0.5;
-        int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
-        float ax = float(fx - x0), ay = float(fy - y0);
-        float a[3], b[3], c[3], d[3];
-        texel(L, x0, y0, a), texel(L, x0 + 1, y0, b), texel(L, x0, y0 + 1, c), texel(L, x0 + 1, y0 + 1, d);
+        const float fx = u * float(L.w) - 0.5f, fy = v * float(L.h) - 0.5f;
+        const float flx = std::floor(fx), fly = std::floor(fy);
+        const float ax = fx - flx, ay = fy - fly;
+        int x0 = int(flx), y0 = int(fly);
+        if (x0 < 0)
+            x0 += L.w;
+        if (x0 >= L.w)
+            x0 -= L.w;
+        if (x0 < 0 || x0 >= L.w)
+            x0 = 0;  // only for u far out of range, which lookup() does not pass
+        const int x1 = x0 + 1 < L.w ? x0 + 1 : 0;
+        const int y1 = std::clamp(y0 + 1, 0, L.h - 1);
+        y0 = std::clamp(y0, 0, L.h - 1);
+        const float* r0 = &L.rgb[3 * size_t(y0) * size_t(L.w)];
+        const float* r1 = &L.rgb[3 * size_t(y1) * size_t(L.w)];
+        const float *a = r0 + 3 * x0, *b = r0 + 3 * x1, *c = r1 + 3 * x0, *d = r1 + 3 * x1;
         for (int k = 0; k < 3; ++k)
             out[k] = (a[k] * (1 - ax) + b[k] * ax) * (1 - ay) + (c[k] * (1 - ax) + d[k] * ax) * ay;
     }
@@ -83,6 +95,11 @@ Status Environment::from_pixels(int width, int height, std::vector<float> rgb, U
         impl->constant = false;
         impl->up = up;
         impl->rotate = double(rotate_degrees) * kPi / 180.0;
+        {
+            double turns = double(rotate_degrees) / 360.0;
+            impl->rotate_turns = float(turns - std::floor(turns));
+        }
+        impl->log2_texel0 = float(std::log2((2 * kPi / width) * (kPi / height)));
         for (float& v : rgb)  // NaN, Inf and negative radiance are not light
             v = (std::isfinite(v) && v > 0) ? std::min(v, 1e20f) : 0.0f;
         Level l0;
@@ -171,38 +188,47 @@ void Environment::lookup(const double dir[3], float solid_angle, float rgb[3]) c
     }
     // Map the world direction into the map's frame: "up" is the pole, the rotation spins
     // the map about it. See docs/environment.md for the picture of both orientations.
-    double x = dir[0], y, z;
+    // Float from here on: a unit direction needs no more (1e-7 rad against texels of
+    // 1e-3), and this runs once per open sample.
+    float x, y, z;
     if (m.up == Up::Y)
-        y = dir[1], z = dir[2];
+        x = float(dir[0]), y = float(dir[1]), z = float(dir[2]);
     else  // z-up (Blender): the pole is +z and the centre column +x, u towards −y
-        x = -dir[1], y = dir[2], z = -dir[0];
-    double len = std::sqrt(x * x + y * y + z * z);
-    if (!(len > 0 && len < 1e300)) {  // zero, NaN or infinite: no direction
+        x = -float(dir[1]), y = float(dir[2]), z = -float(dir[0]);
+    const float len2 = x * x + y * y + z * z;
+    if (!(len2 > 1e-30f && len2 < 1e30f)) {  // zero, NaN or infinite: no direction
         rgb[0] = m.mean[0], rgb[1] = m.mean[1], rgb[2] = m.mean[2];
         return;
     }
-    x /= len, y /= len, z /= len;
     // 0 looks down −z: the map's centre column. Adding the rotation turns the map's
     // content counter-clockwise about up (right-hand rule): for +90° what the centre
-    // showed is seen 90° to the left of it.
-    double phi = std::atan2(x, -z) + m.rotate;
-    double u = 0.5 + phi / (2 * kPi);
+    // showed is seen 90° to the left of it. Neither angle needs the direction normalised
+    // (atan2 of the horizontal length against y is also better conditioned at the poles
+    // than acos).
+    constexpr float kInv2Pi = 0.159154943f, kInvPi = 0.318309886f;
+    float u = 0.5f + detail::fast_atan2(x, -z) * kInv2Pi + m.rotate_turns;
     u -= std::floor(u);
-    double v = std::acos(std::clamp(y, -1.0, 1.0)) / kPi;
+    if (!(u < 1.0f))  // a tiny negative u rounds to 1 after the wrap
+        u = 0.0f;
+    const float v = detail::fast_atan2(std::sqrt(x * x + z * z), y) * kInvPi;
     // Pick the mip level whose texel solid angle (at the equator, 2π/w · π/h) matches the
     // sample's cone, and blend the two nearest levels: a smooth pre-filter.
-    const Level& l0 = m.levels.front();
-    double texel0 = (2 * kPi / l0.w) * (kPi / l0.h);
-    double lod = (solid_angle > 0) ? 0.5 * std::log2(std::max(1.0, double(solid_angle) / texel0)) : 0.0;
-    lod = std::clamp(lod, 0.0, double(m.levels.size() - 1));
-    int la = int(std::floor(lod));
-    int lb = std::min(la + 1, int(m.levels.size()) - 1);
-    float t = float(lod - la);
+    float lod = solid_angle > 0 ? 0.5f * (std::log2(solid_angle) - m.log2_texel0) : 0.0f;
+    lod = std::clamp(lod, 0.0f, float(m.levels.size() - 1));  // NaN → 0 too
+    if (!(lod >= 0))
+        lod = 0;
+    const int la = int(lod);
+    const int lb = std::min(la + 1, int(m.levels.size()) - 1);
+    const float t = lod - float(la);
     float a[3], b[3];
-    m.bilinear(m.levels[size_t(la)], u, v, a);
-    m.bilinear(m.levels[size_t(lb)], u, v, b);
-    for (int k = 0; k < 3; ++k)
-        rgb[k] = a[k] * (1 - t) + b[k] * t;
+    Impl::bilinear(m.levels[size_t(la)], u, v, a);
+    if (t > 0) {
+        Impl::bilinear(m.levels[size_t(lb)], u, v, b);
+        for (int k = 0; k < 3; ++k)
+            rgb[k] = a[k] * (1 - t) + b[k] * t;
+    } else {
+        rgb[0] = a[0], rgb[1] = a[1], rgb[2] = a[2];
+    }
 }
 
 }  // namespace ssdo
