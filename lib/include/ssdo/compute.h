@@ -27,6 +27,12 @@ struct Counters {
     std::uint64_t depth_tests = 0;       ///< depth-buffer look-ups (samples × line steps)
     std::uint64_t env_lookups = 0;       ///< environment look-ups
     std::uint64_t rays = 0;              ///< visibility rays cast against Occluders (peel.h)
+    /// 32×32 tiles whose foreground was shown open without sampling (no occluder can lie
+    /// within r_max of any pixel: the rule is in estimate/tile_skip.cpp), and their
+    /// foreground pixels. Those pixels are not in `pixels_estimated` and took no samples;
+    /// their result equals what sampling gives.
+    std::uint64_t tiles_skipped = 0;
+    std::uint64_t pixels_skipped = 0;
 };
 
 class Occluders;  // peel.h

@@ -181,7 +181,9 @@ constexpr int kMaxFileDepthLayers = 4;
 /// Layers are returned flat AOVs first, then deep samples, then parts; a layer in which no
 /// pixel holds a surface is dropped, and beyond kMaxFileDepthLayers the rest are dropped
 /// (both said in the report). Pixels whose depth is NaN, inf, ≤ 0 or ≥ 1e10, or whose
-/// position is non-finite or exactly 0, are empty (the sky rules of design.md). A layer
+/// position is non-finite or exactly 0, are empty (the sky rules of design.md), and so are
+/// pixels at the frame's own point (the same camera-space depth to 1e-4 relative: the first
+/// visible surface again, e.g. a beauty part's copy of Z, which the frame holds). A layer
 /// whose part has another data window than the frame's, an unreadable or truncated channel,
 /// or a depth ramp of unknown range is an error naming the file, part and channel. No
 /// layer at all is not an error (`dst` empty). `report` (optional) gets one line per

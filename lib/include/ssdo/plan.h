@@ -5,8 +5,10 @@
 /// the frame's AOVs and the environment can support — "simulate only the effects a
 /// scene calls for". Every rule is written down in plan.cpp where it is applied.
 
+#include <ssdo/compute.h>
 #include <ssdo/env.h>
 #include <ssdo/frame.h>
+#include <ssdo/io.h>
 #include <ssdo/settings.h>
 #include <ssdo/status.h>
 
@@ -36,7 +38,18 @@ struct Plan {
     std::uint64_t estimated_env_lookups = 0;
     /// Multi-line report for `--explain` (the "estimated" part).
     std::string to_string() const;
+    /// The same on one line ("run ao (...); skip indirect (...); ..."), for metadata.
+    std::string summary() const;
 };
+
+/// The header-level half of the plan, decided before any pixel is read: which optional
+/// AOVs (ReadOptions::roles_wanted) the requested effects can use. Albedo: SSDO_beauty
+/// (composed when direct or indirect runs) and the multibounce fit. Direct light: the
+/// bounce's senders (indirect, SSDO estimator only) and `beauty_include_direct`.
+unsigned plan_read_roles(const Settings& settings);
+
+/// "actual cost: ..." — what compute() reported, next to the plan's estimate (`--explain`).
+std::string format_counters(const Counters& counters);
 
 /// Plans `frame` under `settings` and `env`. Fails only when nothing that was asked for
 /// can run (e.g. only `indirect` was requested and the frame has no direct-light AOV).

@@ -8,6 +8,7 @@
 #include "core/parallel.h"
 #include "estimate/horizon.h"
 #include "estimate/sampling.h"
+#include "estimate/tile_skip.h"
 #include "filter/blur.h"
 #include "peel/ray_visibility.h"
 #include "scene/ray_mesh.h"
@@ -344,8 +345,16 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     const int tile = 32;
     const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
     std::vector<Counters> tile_counts(size_t(tiles_x) * size_t(tiles_y));
+    // Plan rule: a tile where no occluder can lie within r_max is not sampled; its open
+    // result is written directly (the rule and its proof: estimate/tile_skip.cpp).
+    detail::TileSkip skip;
+    skip.init(frame, s, env, cx.want_direct, cx.want_bent, cx.rays != nullptr, tile, nthreads);
     parallel_for_tiles(W, H, tile, nthreads, [&](const Tile& t) {
         Counters& cnt = tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)];
+        if (skip.open(t)) {
+            skip.fill(t, ao, direct, cnt);
+            return;
+        }
         // Embree traversal slows down by orders of magnitude on denormals, and workers do
         // not inherit the caller's FP mode; the plain path keeps its mode (and bits).
         std::optional<detail::DenormalsGuard> guard;
@@ -432,6 +441,8 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
             total_count.depth_tests += c.depth_tests;
             total_count.env_lookups += c.env_lookups;
             total_count.rays += c.rays;
+            total_count.tiles_skipped += c.tiles_skipped;
+            total_count.pixels_skipped += c.pixels_skipped;
         }
         *counters = total_count;
     }

@@ -690,14 +690,29 @@ Status read_layers_impl(std::vector<DepthLayer>& dst, const Frame& frame, const 
                   std::make_move_iterator(deep.end()));
     lines.insert(lines.begin() + std::ptrdiff_t(insert_at), deep_lines.begin(), deep_lines.end());
 
-    // Empty layers are dropped; at most kMaxFileDepthLayers are kept, in the order above.
+    // A layer pixel at the frame's own point (the same depth to 1e-4) is the first visible
+    // surface again — a beauty part's copy of Z, a deep sample the first one was split
+    // from —, which the frame already holds: empty. Empty layers are dropped; at most
+    // kMaxFileDepthLayers are kept, in the order above.
     std::vector<DepthLayer> kept;
     for (std::size_t k = 0; k < layers.size(); ++k) {
-        const std::size_t n = count_valid(layers[k]);
+        std::size_t same = 0;
+        DepthLayer& L = layers[k];
+        for (std::size_t i = 0; i < c.npix; ++i)
+            if (L.valid[i] && frame.valid[i] &&
+                std::fabs(L.position[3 * i + 2] - frame.position[3 * i + 2]) <=
+                    1e-4f * std::fabs(frame.position[3 * i + 2])) {
+                L.valid[i] = 0;
+                ++same;
+            }
+        const std::size_t n = count_valid(L);
         if (n == 0) {
-            rep += "  dropped " + lines[k] + ": no pixel holds a surface (every value sky, 0, NaN or inf)\n";
+            rep += "  dropped " + lines[k] + ": no pixel holds a surface (every value sky, 0, NaN or inf" +
+                   (same ? ", or the first layer's own surface on " + std::to_string(same) + " pixels" : "") + ")\n";
             continue;
         }
+        if (same)
+            lines[k] += ", " + std::to_string(same) + " pixels at the first layer's own surface left empty";
         if (int(kept.size()) >= kMaxFileDepthLayers) {
             rep += "  dropped " + lines[k] + ": more than " + std::to_string(kMaxFileDepthLayers) + " layers\n";
             continue;

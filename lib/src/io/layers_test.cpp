@@ -299,6 +299,16 @@ TEST(DepthLayers, FileLayersEqualInMemoryLayers)
     EXPECT_EQ(c[0].name, "peel2");
     EXPECT_TRUE(same_layer(c[0], mem, 0.0f, why)) << why;
 
+    // A part that only repeats the first layer's depth (a beauty part's Z): no surface
+    // beyond the first, dropped and said.
+    Flat beauty = peel;
+    beauty.pixels = p.hits.z1;
+    write_parts(dir.file("beautyz.exr"), {{"rgba", &p.flat, nullptr, {}}, {"beauty", &beauty, nullptr, {}}});
+    std::vector<DepthLayer> dup;
+    ASSERT_TRUE(read_depth_layers(dup, fp, dir.file("beautyz.exr"), {}, &rep)) << rep;
+    EXPECT_TRUE(dup.empty()) << rep;
+    EXPECT_NE(rep.find("first layer's own surface"), std::string::npos) << rep;
+
     // A file with no further layer: none, and no error.
     std::vector<DepthLayer> none{mem};
     ASSERT_TRUE(read_depth_layers(none, f, p.path, {}, &rep));

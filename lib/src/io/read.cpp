@@ -250,6 +250,26 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                              io::describe_patterns(Role::Position, shown) + ", " +
                              io::describe_patterns(Role::Depth, shown) + "; channels present: " +
                              io::list_channels(parts) + ")");
+    // Plan rule: channels and parts no planned effect needs are never read. A role the
+    // caller does not want (ReadOptions::roles_wanted) is dropped here, before the window
+    // checks and the reads, so a corrupt or missing part holding only such roles cannot
+    // fail the read. Albedo-free direct lighting needs the albedo to become radiance.
+    {
+        const bool want_direct = (opt.roles_wanted & kReadDirect) != 0;
+        const bool want_albedo = (opt.roles_wanted & kReadAlbedo) != 0 ||
+                                 (want_direct && map[Role::Direct].found && map[Role::Direct].space == Space::AlbedoFree);
+        for (const auto& [role, want] : {std::pair{Role::Albedo, want_albedo}, std::pair{Role::Direct, want_direct}}) {
+            io::RoleMatch& r = map[role];
+            if (!r.found || want)
+                continue;
+            AovReport::Role rr{role_name(role), parts[size_t(r.part)].label(), r.channel_names,
+                               io::space_name(r.space), encoding_text(r), "not read: no planned effect needs it"};
+            rep.not_read.push_back(std::move(rr));
+            r.found = false;
+        }
+        if (!rep.not_read.empty())
+            fill_roles();
+    }
 
     // ---- windows and limits (before any pixel buffer exists) ----------------------------
     const OIIO::ImageSpec& ref = specs[size_t(map[Role::Normal].part)];
@@ -310,6 +330,13 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             else
                 runs.push_back({pi, c, c + 1});
         }
+    }
+    for (size_t k = 0; k < runs.size(); ++k) {  // what is decoded, for the plan's "channels read"
+        if (k == 0 || runs[k - 1].part != runs[k].part)
+            rep.channels_read.push_back("part " + parts[runs[k].part].label() + ":");
+        for (int c = runs[k].first; c < runs[k].last; ++c)
+            rep.channels_read.back() += (rep.channels_read.back().back() == ':' ? " " : ", ") +
+                                        parts[runs[k].part].channels[size_t(c)];
     }
     // Strips: whole tile rows for tiled parts, ~64 rows (a multiple of every EXR scanline
     // block) for scanline ones, fewer for very wide windows.

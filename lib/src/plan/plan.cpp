@@ -61,7 +61,9 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
     // Rule: no bounce without the senders' direct light, or when it is zero everywhere
     // in the foreground (nothing to bounce).
     if (s.effects & kEffectIndirect) {
-        if (frame.direct.empty())
+        if (s.estimator != Settings::Estimator::SSDO)
+            p.steps.push_back({"indirect", false, "the horizon estimators (gtao, bitmask) compute AO and direct only"});
+        else if (frame.direct.empty())
             p.steps.push_back({"indirect", false, "no direct-light AOV to bounce"});
         else if (!any_nonzero(frame, frame.direct))
             p.steps.push_back({"indirect", false, "the direct-light AOV is zero in the foreground"});
@@ -77,7 +79,8 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
     p.beauty = !frame.albedo.empty() && (p.effects & (kEffectDirect | kEffectIndirect));
     p.steps.push_back({"beauty", p.beauty,
                        p.beauty ? "albedo × (direct + indirect)"
-                                : (frame.albedo.empty() ? "no albedo AOV" : "no light layer runs")});
+                       : !(p.effects & (kEffectDirect | kEffectIndirect)) ? "no light layer runs"
+                                                                          : "no albedo AOV"});
 
     if (!(p.effects & s.effects))
         return Status::Error("none of the requested effects (" + format_effects(s.effects) +
@@ -92,6 +95,42 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
     return Status::OK();
 }
 
+unsigned plan_read_roles(const Settings& s)
+{
+    const bool light = (s.effects & (kEffectDirect | kEffectIndirect)) != 0;
+    unsigned roles = 0;
+    // Rule: the albedo is read only for SSDO_beauty (composed when a light layer runs) and
+    // the multibounce fit; `--effects ao` reads neither albedo nor direct light.
+    if (light || s.multibounce)
+        roles |= kReadAlbedo;
+    // Rule: the direct light is read only for the bounce's senders (the SSDO estimator's
+    // indirect) and for adding it to the beauty.
+    if (((s.effects & kEffectIndirect) && s.estimator == Settings::Estimator::SSDO) ||
+        (light && s.beauty_include_direct))
+        roles |= kReadDirect;
+    return roles;
+}
+
+std::string format_counters(const Counters& c)
+{
+    std::ostringstream os;
+    os << "actual cost: " << c.samples << " samples, " << c.depth_tests << " depth tests, " << c.env_lookups
+       << " environment look-ups, " << c.rays << " rays; " << c.pixels_estimated << " of " << c.pixels_total
+       << " pixels estimated, " << c.tiles_skipped << " open tiles (" << c.pixels_skipped
+       << " foreground pixels) skipped without sampling";
+    return os.str();
+}
+
+std::string Plan::summary() const
+{
+    std::ostringstream os;
+    for (const PlanStep& st : steps)
+        os << (st.run ? "run " : "skip ") << st.effect << " (" << st.how << "); ";
+    os << pixels_foreground << " of " << pixels_total << " pixels; estimated " << estimated_samples << " samples, "
+       << estimated_depth_tests << " depth tests, " << estimated_env_lookups << " environment look-ups";
+    return os.str();
+}
+
 std::string Plan::to_string() const
 {
     std::ostringstream os;
@@ -100,7 +139,8 @@ std::string Plan::to_string() const
         os << "  " << (st.run ? "run  " : "skip ") << st.effect << ": " << st.how << "\n";
     os << "  pixels: " << pixels_foreground << " of " << pixels_total << " estimated (the rest is background)\n";
     os << "  estimated cost: " << estimated_samples << " samples, " << estimated_depth_tests << " depth tests, "
-       << estimated_env_lookups << " environment look-ups\n";
+       << estimated_env_lookups << " environment look-ups (at most: open tiles, where no occluder can lie within "
+          "the radius, are not sampled)\n";
     return os.str();
 }
 

@@ -3,10 +3,25 @@
 #include <ssdo/plan.h>
 
 #include "analytic_scene.h"
+#include "estimate/tile_skip.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
 using namespace ssdo;
+
+namespace ssdo_test {
+// Turns the open-tile shortcut off for its lifetime (the full path, for comparisons).
+struct TileSkipOff {
+    TileSkipOff() { ssdo::detail::set_tile_skip_enabled(false); }
+    ~TileSkipOff() { ssdo::detail::set_tile_skip_enabled(true); }
+};
+}  // namespace ssdo_test
 
 namespace {
 Frame corner_frame(float wall_radiance)
@@ -68,7 +83,229 @@ TEST(Plan, BackgroundIsNotEstimated)
     Counters c;
     ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), Settings{}, 0, &c));
     EXPECT_LT(plan.pixels_foreground, plan.pixels_total);
-    EXPECT_EQ(c.pixels_estimated, plan.pixels_foreground) << "the counters show the sky was skipped";
+    // Foreground pixels are estimated by sampling, or shown open without it (tile_skip.cpp).
+    EXPECT_EQ(c.pixels_estimated + c.pixels_skipped, plan.pixels_foreground) << "the counters show the sky was skipped";
+    EXPECT_EQ(c.samples + c.pixels_skipped * std::uint64_t(Settings{}.samples_per_pixel()), plan.estimated_samples);
+    EXPECT_LE(c.depth_tests, plan.estimated_depth_tests);
+    // With the open-tile shortcut off, every foreground pixel is sampled: exactly the estimate.
+    ssdo_test::TileSkipOff off;
+    ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), Settings{}, 0, &c));
+    EXPECT_EQ(c.pixels_estimated, plan.pixels_foreground);
     EXPECT_EQ(c.samples, plan.estimated_samples);
-    EXPECT_EQ(c.depth_tests <= plan.estimated_depth_tests, true);
+    EXPECT_EQ(c.tiles_skipped, 0u);
+}
+
+TEST(Plan, ZeroDirectLightBounceShortcutEqualsFullPath)
+{
+    // The rule drops the bounce when the senders' light is zero: the full path computes an
+    // all-zero SSDO_indirect and the same beauty, bit for bit.
+    Frame f = corner_frame(0.0f);
+    Plan plan;
+    ASSERT_TRUE(make_plan(plan, f, Environment::constant(1, 1, 1), Settings{}));
+    ASSERT_FALSE(plan.effects & kEffectIndirect);
+    Settings planned;
+    planned.effects = plan.effects;
+    Result shortcut, full;
+    Counters c1, c2;
+    ASSERT_TRUE(compute(shortcut, f, Environment::constant(1, 1, 1), planned, 0, &c1));
+    ASSERT_TRUE(compute(full, f, Environment::constant(1, 1, 1), Settings{}, 0, &c2));
+    EXPECT_TRUE(shortcut.indirect.empty());
+    ASSERT_EQ(full.indirect.size(), 3 * f.pixels());
+    for (float v : full.indirect)
+        ASSERT_EQ(v, 0.0f);
+    EXPECT_EQ(shortcut.ao, full.ao);
+    EXPECT_EQ(shortcut.direct, full.direct);
+    EXPECT_EQ(shortcut.beauty, full.beauty);
+}
+
+TEST(Plan, BlackConstantEnvironmentSkipsDirect)
+{
+    Frame f = corner_frame(1.0f);
+    Plan plan;
+    ASSERT_TRUE(make_plan(plan, f, Environment::constant(0, 0, 0), Settings{}));
+    EXPECT_FALSE(plan.effects & kEffectDirect);
+    Settings planned;
+    planned.effects = plan.effects;
+    Result shortcut, full;
+    ASSERT_TRUE(compute(shortcut, f, Environment::constant(0, 0, 0), planned));
+    ASSERT_TRUE(compute(full, f, Environment::constant(0, 0, 0), Settings{}));
+    for (float v : full.direct)
+        ASSERT_EQ(v, 0.0f);
+    EXPECT_EQ(shortcut.ao, full.ao);
+    EXPECT_EQ(shortcut.indirect, full.indirect);
+    EXPECT_EQ(shortcut.beauty, full.beauty);  // albedo × (0 + indirect) = albedo × indirect
+}
+
+TEST(Plan, HorizonEstimatorsHaveNoBounce)
+{
+    Frame f = corner_frame(1.0f);
+    Settings s;
+    s.estimator = Settings::Estimator::GTAO;
+    Plan plan;
+    ASSERT_TRUE(make_plan(plan, f, Environment::constant(1, 1, 1), s));
+    EXPECT_FALSE(plan.effects & kEffectIndirect);
+    EXPECT_FALSE(plan_read_roles(s) & kReadDirect) << "so the direct light is not even read";
+}
+
+TEST(Plan, ReadRolesFollowTheEffects)
+{
+    Settings s;
+    EXPECT_EQ(plan_read_roles(s), unsigned(kReadAll));
+    s.effects = kEffectAO;
+    EXPECT_EQ(plan_read_roles(s), 0u) << "--effects ao reads neither albedo nor direct light";
+    s.multibounce = true;
+    EXPECT_EQ(plan_read_roles(s), unsigned(kReadAlbedo));
+    s.multibounce = false;
+    s.effects = kEffectDirect;
+    EXPECT_EQ(plan_read_roles(s), unsigned(kReadAlbedo)) << "the beauty";
+    s.beauty_include_direct = true;
+    EXPECT_EQ(plan_read_roles(s), unsigned(kReadAll));
+    s.effects = kEffectIndirect;
+    s.beauty_include_direct = false;
+    EXPECT_EQ(plan_read_roles(s), unsigned(kReadAll));
+}
+
+// ---- open tiles (estimate/tile_skip.cpp) -------------------------------------------------
+
+namespace {
+// Runs compute() with the open-tile shortcut on and off; the results must be identical.
+void expect_skip_equals_full(const Frame& f, const Environment& env, const Settings& s, Counters& on,
+                             const std::string& what)
+{
+    Result a, b;
+    Counters off;
+    ASSERT_TRUE(compute(a, f, env, s, 0, &on)) << what;
+    {
+        ssdo_test::TileSkipOff guard;
+        ASSERT_TRUE(compute(b, f, env, s, 0, &off)) << what;
+    }
+    EXPECT_EQ(off.tiles_skipped, 0u) << what;
+    EXPECT_EQ(a.ao, b.ao) << what;
+    EXPECT_EQ(a.direct, b.direct) << what;
+    EXPECT_EQ(a.indirect, b.indirect) << what;
+    EXPECT_EQ(a.beauty, b.beauty) << what;
+    EXPECT_EQ(a.bent, b.bent) << what;
+    // The counters show the skipped work: every skipped pixel would have taken spp samples.
+    const std::uint64_t spp = std::uint64_t(s.samples_per_pixel());
+    EXPECT_EQ(on.pixels_estimated + on.pixels_skipped, off.pixels_estimated) << what;
+    EXPECT_EQ(on.samples + on.pixels_skipped * spp, off.samples) << what;
+    if (on.tiles_skipped > 0)
+        EXPECT_LT(on.depth_tests, off.depth_tests) << what;
+    else
+        EXPECT_EQ(on.depth_tests, off.depth_tests) << what;
+}
+}  // namespace
+
+TEST(Plan, OpenTilesAreSkippedAndEqualTheFullPath)
+{
+    // A flat open floor under a sky: every sample of the floor is open. Tiles near the
+    // horizon (far, grazing floor) may be sampled; the rest are skipped — and the result
+    // is the same bits as sampling every tile.
+    ssdo_test::Plane floor{{0, 1, 0}, -2.0};
+    floor.radiance[0] = floor.radiance[1] = floor.radiance[2] = 1.0f;
+    const Frame f = ssdo_test::analytic_frame(160, 120, 60, {floor});
+    Counters c;
+    expect_skip_equals_full(f, Environment::constant(0.5f, 0.7f, 0.9f), Settings{}, c, "floor, defaults");
+    EXPECT_GT(c.tiles_skipped, 0u);
+    EXPECT_GT(c.pixels_skipped, c.pixels_estimated) << "most of the floor needs no sampling";
+    Settings ao;
+    ao.effects = kEffectAO;
+    expect_skip_equals_full(f, Environment::constant(1, 1, 1), ao, c, "floor, ao");
+    EXPECT_GT(c.tiles_skipped, 0u);
+}
+
+TEST(Plan, OpenTileRuleHoldsAcrossPlanesRadiiAndBiases)
+{
+    // Planes at several tilts and distances, radii from small to a third of the camera
+    // distance, biases from tight to loose, interleaving on and off: skipping never
+    // changes a bit, and it happens somewhere.
+    std::vector<std::pair<std::string, ssdo_test::Plane>> planes = {
+        {"floor", {{0, 1, 0}, -2.0}},
+        {"wall facing the camera", {{0, 0, 1}, -6.0}},
+        {"tilted", {{0.3, 0.8, 0.52}, -3.0}},
+        {"oblique", {{-0.6, 0.2, 0.775}, -4.0}},
+    };
+    std::uint64_t skipped = 0;
+    for (auto& [name, pl] : planes) {
+        double l = std::sqrt(pl.n[0] * pl.n[0] + pl.n[1] * pl.n[1] + pl.n[2] * pl.n[2]);
+        for (double& v : pl.n)
+            v /= l;
+        pl.radiance[0] = pl.radiance[1] = pl.radiance[2] = 0.5f;
+        const Frame f = ssdo_test::analytic_frame(96, 72, 55, {pl});
+        for (float radius : {0.1f, 0.5f, 1.5f, 1.95f, 2.5f})
+            for (float bias : {0.002f, 0.02f, 0.2f})
+                for (int interleave : {1, 2}) {
+                    Settings s;
+                    s.radius = radius, s.bias = bias, s.interleave = interleave, s.samples = 32;
+                    Counters c;
+                    expect_skip_equals_full(f, Environment::constant(1, 0.5f, 0.25f), s, c,
+                                            name + " r=" + std::to_string(radius) + " bias=" + std::to_string(bias) +
+                                                " M=" + std::to_string(interleave));
+                    skipped += c.tiles_skipped;
+                }
+    }
+    EXPECT_GT(skipped, 0u);
+}
+
+TEST(Plan, TilesNearOccludersAreSampled)
+{
+    // A corner and a sphere on a floor: the tiles whose samples can reach the wall or the
+    // sphere are sampled (there is occlusion to find), open floor far from them is not.
+    ssdo_test::Plane floor{{0, 1, 0}, -2.0};
+    ssdo_test::Plane wall{{0, 0, 1}, -14.0};
+    floor.radiance[0] = floor.radiance[1] = floor.radiance[2] = 1.0f;
+    ssdo_test::Sphere ball{{0.5, -1.4, -5.0}, 0.6};
+    ball.radiance[0] = 2.0f;
+    const Frame f = ssdo_test::analytic_frame(192, 144, 60, {floor, wall}, {ball});
+    Settings s;
+    s.radius = 0.5f;
+    Counters c;
+    expect_skip_equals_full(f, Environment::constant(1, 1, 1), s, c, "floor, wall and sphere");
+    EXPECT_GT(c.tiles_skipped, 0u);
+    // Every skipped pixel is open (AO exactly 1 before the blur is what sampling found
+    // there, which expect_skip_equals_full compared); and occlusion exists in the frame.
+    Result r;
+    ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
+    float min_ao = 1;
+    for (size_t i = 0; i < f.pixels(); ++i)
+        if (f.valid[i])
+            min_ao = std::min(min_ao, r.ao[i]);
+    EXPECT_LT(min_ao, 0.9f) << "the sphere's contact must stay occluded";
+}
+
+TEST(Plan, NoTileSkippingWhereTheShortcutWouldNotBeExact)
+{
+    ssdo_test::Plane floor{{0, 1, 0}, -2.0};
+    const Frame f = ssdo_test::analytic_frame(128, 96, 60, {floor});
+    Counters c;
+    // An environment map: the direct light needs every sample direction's look-up.
+    Environment map;
+    std::vector<float> px(8 * 4 * 3);
+    for (size_t i = 0; i < px.size(); ++i)
+        px[i] = 0.1f + 0.05f * float(i % 7);
+    ASSERT_TRUE(Environment::from_pixels(8, 4, px, Environment::Up::Y, 0, map));
+    expect_skip_equals_full(f, map, Settings{}, c, "environment map");
+    EXPECT_EQ(c.tiles_skipped, 0u);
+    EXPECT_GT(c.env_lookups, 0u);
+    // ...unless the direct light is not asked for.
+    Settings ao;
+    ao.effects = kEffectAO;
+    expect_skip_equals_full(f, map, ao, c, "environment map, ao only");
+    EXPECT_GT(c.tiles_skipped, 0u);
+    // Bent normals are the mean open direction: they need the directions too.
+    Settings bent;
+    bent.bent_normals = true;
+    expect_skip_equals_full(f, Environment::constant(1, 1, 1), bent, c, "bent normals");
+    EXPECT_EQ(c.tiles_skipped, 0u);
+    // No bias, no margin for rounding.
+    Settings nobias;
+    nobias.bias = 0;
+    expect_skip_equals_full(f, Environment::constant(1, 1, 1), nobias, c, "zero bias");
+    EXPECT_EQ(c.tiles_skipped, 0u);
+    // The camera less than the radius above the plane: the rule needs every sample point
+    // below the camera (condition (A) of tile_skip.cpp), so it is not taken.
+    Settings big;
+    big.radius = 2.5f;
+    expect_skip_equals_full(f, Environment::constant(1, 1, 1), big, c, "radius beyond the camera height");
+    EXPECT_EQ(c.tiles_skipped, 0u);
 }
