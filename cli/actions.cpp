@@ -84,6 +84,36 @@ std::string preview_layer(const Options& opt, const ssdo::Result& r)
     return "SSAO";
 }
 
+// The --explain text of one frame: inputs found, what is not read, channels read, how
+// visibility is decided, and the plan (effects run and skipped, with reasons; cost).
+std::string explain_text(const std::string& in, const ssdo::AovReport& report, const ssdo::Plan& plan,
+                         const std::string& visibility)
+{
+    std::string t = "ssdo: plan for " + in + "\n  inputs found (preset " + report.preset + "):\n";
+    auto role_line = [](const ssdo::AovReport::Role& r) {
+        std::string l = "    " + r.role + ": part " + r.part + ":";
+        for (size_t k = 0; k < r.channels.size(); ++k)
+            l += (k ? ", " : " ") + r.channels[k];
+        return l + " (" + r.space + ")";
+    };
+    for (const auto& r : report.roles)
+        t += role_line(r) + "\n";
+    for (const auto& r : report.not_read)
+        t += role_line(r) + " - " + r.note + "\n";
+    t += "  channels read:\n";
+    for (const auto& c : report.channels_read)
+        t += "    " + c + "\n";
+    t += "  camera: " + report.camera_source + "\n  visibility: " + visibility + "\n";
+    const std::string p = plan.to_string();  // "plan:\n  run  ao: ...", indented once more
+    size_t start = 0;
+    while (start < p.size()) {
+        const size_t end = p.find('\n', start);
+        t += "  " + p.substr(start, end == std::string::npos ? std::string::npos : end - start + 1);
+        start = end == std::string::npos ? p.size() : end + 1;
+    }
+    return t;
+}
+
 }  // namespace
 
 namespace {
@@ -163,7 +193,11 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     };
     ssdo::Frame frame;
     ssdo::AovReport report;
-    if (auto st = ssdo::read_frame(frame, job.in, opt.read, &report); !st)
+    // The plan's header-level half: albedo and direct light are read only when a
+    // requested effect can use them (plan_read_roles, plan.h).
+    ssdo::ReadOptions read_options = opt.read;
+    read_options.roles_wanted = ssdo::plan_read_roles(opt.settings);
+    if (auto st = ssdo::read_frame(frame, job.in, read_options, &report); !st)
         return failed(job.in, st);
     if (opt.verbosity >= 2)
         std::printf("%s", report.to_string().c_str());
@@ -171,6 +205,13 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     if (color.aov != color.working)
         if (auto st = ssdo::convert_frame_colors(frame, color.pipeline, color.aov, color.working, nthreads); !st)
             return failed(job.in, st);
+    // The plan (plan.h): the effects this frame calls for; only those are computed.
+    ssdo::Plan plan;
+    ssdo::Settings settings = opt.settings;
+    if (auto st = ssdo::make_plan(plan, frame, env, opt.settings); !st && !opt.reference)
+        return failed(job.in, st);
+    else if (st)
+        settings.effects = plan.effects;
     ssdo::Result result;
     ssdo::Counters counters;
     // Visibility: the depth buffer, or Embree against surfaces rebuilt from the depth
@@ -209,6 +250,20 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     std::string visibility = peel == "off" && opt.peel == "auto"
                                  ? "depth buffer (auto: no --mesh, no further depth layer in the file, no --view)"
                                  : "depth buffer";
+    if (opt.explain) {
+        const std::string vis =
+            opt.reference ? "reference: " + std::to_string(opt.reference_samples) + " rays per pixel against " + opt.mesh
+            : peel == "off" ? visibility
+            : peel == "mesh" ? "peel mesh (" + why + opt.mesh + ")"
+                             : "peel layers (" + why + "first layer + " + std::to_string(file_layers.size()) +
+                                   " file layers + " + std::to_string(views.size()) + " views)";
+        std::fputs(explain_text(job.in, report, plan, vis).c_str(), stdout);
+        std::fflush(stdout);
+        if (job.out.empty()) {  // --explain alone: nothing is computed or written
+            o.seconds = seconds_since(t0);
+            return o;
+        }
+    }
     if (opt.reference) {
         // Ground truth by brute force against the mesh. Its bounce needs the scene's light
         // sources, which a mesh file does not carry: the reference gives AO and direct.
@@ -227,7 +282,7 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
             return failed(job.in, st);
         visibility = "reference: " + std::to_string(ro.samples) + " rays per pixel against " + opt.mesh;
     } else if (peel == "off") {
-        if (auto st = ssdo::compute(result, frame, env, opt.settings, nthreads, &counters); !st)
+        if (auto st = ssdo::compute(result, frame, env, settings, nthreads, &counters); !st)
             return failed(job.in, st);
     } else {
         ssdo::PeelInputs in;
@@ -249,7 +304,7 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
         ssdo::Occluders occ;
         if (auto st = ssdo::build_occluders(occ, frame, in, nthreads); !st)
             return failed(job.in, st);
-        if (auto st = ssdo::compute(result, frame, env, opt.settings, occ, nthreads, &counters); !st)
+        if (auto st = ssdo::compute(result, frame, env, settings, occ, nthreads, &counters); !st)
             return failed(job.in, st);
         visibility = "peel " + peel + " (" + why + sources + ", " + std::to_string(occ.triangles()) + " triangles)";
     }
@@ -264,6 +319,9 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     wo.metadata.push_back({"ssdo/colorconfig", color.pipeline.config_path()});
     wo.metadata.push_back({"ssdo/colorspaces", "aov=" + color.aov + " working=" + color.working +
                                                    " output=" + color.output});
+    const std::string actual = opt.reference ? std::string("actual cost: not counted (reference)")
+                                             : ssdo::format_counters(counters);
+    wo.metadata.push_back({"ssdo/plan", plan.summary() + "; " + actual});
     // The preview is made from the working-space result, through the display.
     if (!job.preview.empty())
         if (auto st = ssdo::write_preview(job.preview, result, preview_layer(opt, result), opt.preview_exposure,
@@ -282,6 +340,8 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
                     job.in.c_str(), (unsigned long long)counters.pixels_estimated,
                     (unsigned long long)counters.pixels_total, (unsigned long long)counters.samples,
                     (unsigned long long)counters.depth_tests, (unsigned long long)counters.env_lookups);
+    if (opt.explain)  // the actual cost next to the plan's estimate
+        std::printf("ssdo: %s: %s\n", job.in.c_str(), actual.c_str());
     return o;
 }
 
@@ -298,7 +358,7 @@ bool make_jobs(const Options& opt, std::vector<FrameJob>& jobs, std::string& err
         jobs.push_back({0, false, in, opt.output, opt.preview});
         return true;
     }
-    if (!has_frame_pattern(opt.output)) {
+    if (!opt.output.empty() && !has_frame_pattern(opt.output)) {
         error = "the input is a sequence (" + in + ") but the output " + opt.output + " has no frame pattern";
         return false;
     }
@@ -314,7 +374,8 @@ bool make_jobs(const Options& opt, std::vector<FrameJob>& jobs, std::string& err
         }
     }
     for (int f : frames)
-        jobs.push_back({f, true, expand_frame(in, f, opt.frame_padding), expand_frame(opt.output, f, opt.frame_padding),
+        jobs.push_back({f, true, expand_frame(in, f, opt.frame_padding),
+                        opt.output.empty() ? "" : expand_frame(opt.output, f, opt.frame_padding),
                         opt.preview.empty() ? "" : expand_frame(opt.preview, f, opt.frame_padding)});
     return true;
 }
@@ -383,7 +444,7 @@ int run_estimate(const Options& opt)
     for (const auto& o : outcomes)
         (o.kind == FrameOutcome::Done ? done : o.kind == FrameOutcome::Failed ? failed : skipped)++;
     if (opt.verbosity >= 1) {
-        if (njobs == 1 && done == 1)
+        if (njobs == 1 && done == 1 && !jobs[0].out.empty())
             std::printf("ssdo: %s -> %s (%.2fs)\n", jobs[0].in.c_str(), jobs[0].out.c_str(), outcomes[0].seconds);
         else if (njobs > 1) {
             std::printf("ssdo: %d frames: %d done, %d failed, %d skipped, %.1fs\n", njobs, done, failed, skipped,

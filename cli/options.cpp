@@ -319,6 +319,10 @@ const std::vector<OptionDef>& table()
                  e = "--reference-samples must be 1..65536";
              return e;
          }},
+        {"--explain", "", "off",
+         "print the plan (inputs found, effects run and skipped and why, channels read, estimated cost); "
+         "without -o nothing is computed or written, with -o the run follows and its actual cost is printed",
+         [](Options& o, const std::string&) { o.explain = true; return std::string(); }},
         {"-v", "", "", "verbose: print the AOV mapping, settings and counters",
          [](Options& o, const std::string&) { o.verbosity = 2; return std::string(); }},
         {"-q", "", "", "quiet: errors only",
@@ -410,8 +414,8 @@ bool parse_options(int argc, char** argv, Options& opt, std::string& error)
                                        : "one input file expected, got " + std::to_string(opt.inputs.size());
             return false;
         }
-        if (opt.output.empty()) {
-            error = "no output file: give -o OUT.exr";
+        if (opt.output.empty() && !opt.explain) {
+            error = "no output file: give -o OUT.exr (or --explain to only print the plan)";
             return false;
         }
     }
@@ -440,6 +444,7 @@ std::string help_text()
     os << "ssdo — Screen-Space Directional Occlusion for renderer AOVs\n\n"
           "usage:\n"
           "  ssdo [options] IN.exr -o OUT.exr      estimate SSAO, SSDO_direct, SSDO_indirect, SSDO_beauty\n"
+          "  ssdo [options] IN.exr --explain       print the plan only (what would be read and run)\n"
           "  ssdo scene NAME -o AOVS.exr [--size WxH] [--mesh OUT.obj]\n"
           "                                        render a built-in scene (cornell, spheres, pillars)\n"
           "  ssdo inspect FILE                     show how the AOVs of FILE are mapped\n\n"

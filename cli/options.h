@@ -52,6 +52,8 @@ struct Options {
     std::vector<std::string> views;  // --view: renders of the same frame from other cameras (--peel layers)
     bool reference = false;
     int reference_samples = 256;
+    // --explain: print the plan; without -o nothing is computed or written
+    bool explain = false;
     bool help = false, version = false;
 };
 

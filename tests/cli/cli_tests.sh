@@ -530,5 +530,91 @@ assert e["view"] < 0.9 * e["layers"], e
 PYEOF
 }
 
+# ---- the plan and --explain (issue #8) ----------------------------------------------------
+
+explain_without_output_computes_nothing() {
+  small_scene cornell 64x48
+  out=$("$SSDO" "$T/aovs.exr" --explain) || fail "--explain exit $?"
+  for s in "plan for" "inputs found" "channels read" "visibility: depth buffer" "run  ao:" \
+           "run  direct: constant environment" "run  indirect" "estimated cost"; do
+    grep -qF -- "$s" <<<"$out" || fail "--explain does not say '$s': $out"
+  done
+  grep -q "actual cost" <<<"$out" && fail "--explain alone must not run the estimators: $out"
+  [ "$(ls -A "$T")" = "aovs.exr" ] || fail "--explain alone wrote files: $(ls -A "$T")"
+  # --effects ao: the albedo and direct light are found but not read.
+  out=$("$SSDO" "$T/aovs.exr" --explain --effects ao) || fail "--explain --effects ao exit $?"
+  grep -q "albedo: .* not read: no planned effect needs it" <<<"$out" || fail "albedo not marked unread: $out"
+  grep -q "direct: .* not read: no planned effect needs it" <<<"$out" || fail "direct not marked unread: $out"
+  grep -A2 "channels read" <<<"$out" | grep -q "albedo\|direct" && fail "albedo/direct channels listed as read: $out"
+  grep -q "skip indirect: not requested" <<<"$out" || fail "indirect not skipped: $out"
+  grep -q "skip beauty: no light layer runs" <<<"$out" || fail "beauty not skipped: $out"
+  # Usage: without --explain an output is still required.
+  "$SSDO" "$T/aovs.exr" >/dev/null 2>&1; [ $? -eq 2 ] || fail "no -o and no --explain should exit 2"
+  true
+}
+
+explain_with_output_records_plan() {
+  small_scene cornell 64x48
+  out=$("$SSDO" "$T/aovs.exr" --explain --effects ao,direct -o "$T/out.exr") || fail "--explain -o exit $?"
+  grep -q "plan for" <<<"$out" || fail "no plan printed: $out"
+  grep -q "estimated cost: [0-9]* samples" <<<"$out" || fail "no estimate printed: $out"
+  grep -q "actual cost: [0-9]* samples, [0-9]* depth tests" <<<"$out" || fail "no actual cost printed: $out"
+  [ -s "$T/out.exr" ] || fail "--explain -o wrote no output"
+  "$SSDO" "$T/aovs.exr" -o "$T/all.exr" -q || fail "plain run failed"
+  $PY - "$T" <<'PYEOF' || fail "ssdo/plan metadata check failed"
+import sys, OpenImageIO as oiio
+T = sys.argv[1]
+def spec(n):
+    i = oiio.ImageInput.open(f"{T}/{n}.exr"); return i.spec()
+s = spec("out"); plan = s.get_string_attribute("ssdo/plan"); names = list(s.channelnames)
+assert plan.startswith("run ao ("), plan
+assert "skip indirect (not requested)" in plan, plan
+assert "run direct (constant environment" in plan, plan
+assert "estimated " in plan and "actual cost: " in plan, plan
+assert "SSDO_direct.R" in names and "SSDO_indirect.R" not in names, names
+a = spec("all").get_string_attribute("ssdo/plan")
+assert "run indirect (" in a and "run beauty (" in a, a
+PYEOF
+}
+
+effects_ao_ignores_a_corrupt_light_part() {
+  small_scene cornell 64x48
+  # Two parts: geometry (P, N, Z, A, camera) and lighting (albedo, direct: uncompressed,
+  # last in the file); then half of the lighting part's pixels are cut off.
+  $PY - "$T/aovs.exr" "$T/two.exr" <<'PYEOF' || fail "could not write the two-part file"
+import sys, os, OpenImageIO as oiio, numpy as np
+inp = oiio.ImageInput.open(sys.argv[1]); spec = inp.spec(); px = inp.read_image("float"); inp.close()
+names = list(spec.channelnames)
+groups = [["P.X","P.Y","P.Z","N.X","N.Y","N.Z","Z","A"],
+          ["albedo.R","albedo.G","albedo.B","direct.R","direct.G","direct.B"]]
+specs = []
+for g, chans in enumerate(groups):
+    s = oiio.ImageSpec(spec.width, spec.height, len(chans), "float"); s.channelnames = tuple(chans)
+    s.attribute("compression", "zip" if g == 0 else "none")
+    s.attribute("oiio:subimagename", "geometry" if g == 0 else "lighting")
+    if g == 0:
+        for m in ("worldToCamera", "worldToNDC"):
+            s.attribute(m, "matrix", spec.getattribute(m))
+    specs.append(s)
+out = oiio.ImageOutput.create(sys.argv[2])
+assert out.open(sys.argv[2], specs), out.geterror()
+for g, chans in enumerate(groups):
+    if g: assert out.open(sys.argv[2], specs[g], "AppendSubimage"), out.geterror()
+    assert out.write_image(np.ascontiguousarray(px[..., [names.index(c) for c in chans]]))
+out.close()
+size = os.path.getsize(sys.argv[2])
+os.truncate(sys.argv[2], size - spec.width * spec.height * 6 * 4 // 2)
+PYEOF
+  err=$("$SSDO" "$T/two.exr" -o "$T/all.exr" 2>&1); [ $? -eq 1 ] || fail "the full run must fail on the cut lighting part"
+  grep -q "lighting" <<<"$err" || fail "the error does not name the lighting part: $err"
+  "$SSDO" "$T/two.exr" -o "$T/ao.exr" --effects ao -q || fail "--effects ao must not read the lighting part"
+  $PY - "$T/ao.exr" <<'PYEOF' || fail "ao output check failed"
+import sys, OpenImageIO as oiio
+s = oiio.ImageInput.open(sys.argv[1]).spec(); names = list(s.channelnames)
+assert "SSAO.Y" in names and "SSDO_direct.R" not in names, names
+assert "run ao" in s.get_string_attribute("ssdo/plan")
+PYEOF
+}
+
 "$case_name"
 echo "PASS: $case_name"
