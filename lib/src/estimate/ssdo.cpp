@@ -6,6 +6,7 @@
 #include <ssdo/peel.h>
 
 #include "core/parallel.h"
+#include "env/env_table.h"
 #include "estimate/horizon.h"
 #include "estimate/sampling.h"
 #include "estimate/tile_skip.h"
@@ -19,6 +20,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <new>
 #include <optional>
 
@@ -47,6 +49,15 @@ struct SampleHit {
     glm::vec3 hit{0.0f};  // ray-cast visibility only: the hit point, the sender's position
 };
 
+// One pixel as the depth test reads it, packed so that a test touches one cache line
+// instead of three (valid flag, position, normal: the tests land all over the radius,
+// and on a 1080p frame those arrays are far larger than the caches). sz is the camera
+// z of the pixel's point (NaN for background: every comparison with it fails, so the
+// test needs no valid flag), n its normal, d = dot(S, n) its tangent plane's offset.
+struct DepthTexel {
+    float sz, nx, ny, nz, d;
+};
+
 // Everything the per-pixel loop reads, resolved once per call.
 struct Context {
     const Frame& frame;
@@ -64,6 +75,9 @@ struct Context {
     bool ortho;
     float fx, fy, cx, cy, width_f, height_f;
     std::vector<glm::vec3> pattern;  // M² interleaved sets × spp local directions (z = normal)
+    const DepthTexel* texels = nullptr;  // the frame packed for test_point (not with rays)
+    float cam_to_world[9];  // row-major rotation (+scale) of directions, for env look-ups
+    const detail::EnvTable* env_table = nullptr;  // the map pre-filtered to env_solid_angle
     const detail::RayVisibility* rays = nullptr;  // set: ray casts against Occluders (peel.h)
 };
 
@@ -75,9 +89,10 @@ struct Context {
 // more than bias·r behind it and the pixel's point is less than range_check·r in front
 // of Q — nearer is noise, farther is a distant surface (the range check / thickness).
 // Kept branch-light and in float: it runs samples × line steps times per pixel.
-inline bool test_point(const Context& cx, const glm::vec3& q, size_t& sender)
+// Where Q's depth test looks: the pixel index, or −1 when the depth buffer knows nothing
+// there (behind the camera, off-screen or NaN: call it open).
+inline std::int64_t project_point(const Context& cx, const glm::vec3& q)
 {
-    const Frame& f = cx.frame;
     const float dq = -q.z;  // Q's depth
     float px, py;
     if (cx.ortho) {
@@ -85,50 +100,46 @@ inline bool test_point(const Context& cx, const glm::vec3& q, size_t& sender)
         py = cx.cy - cx.fy * q.y;
     } else {
         if (!(dq > 0))
-            return false;  // behind the camera: nothing on screen can hide it
+            return -1;  // behind the camera: nothing on screen can hide it
         float inv = 1.0f / dq;
         px = cx.cx + cx.fx * q.x * inv;
         py = cx.cy - cx.fy * q.y * inv;
     }
     if (!(px >= 0 && py >= 0 && px < cx.width_f && py < cx.height_f))
-        return false;  // off-screen (or NaN): the depth buffer knows nothing, call it open
-    const size_t idx = size_t(int(py)) * size_t(f.width) + size_t(int(px));
-    if (!f.valid[idx])
-        return false;
-    const float* sp = &f.position[3 * idx];
-    const float* sn = &f.normal[3 * idx];
-    const glm::vec3 S(sp[0], sp[1], sp[2]), NS(sn[0], sn[1], sn[2]);
-    const float gap = dq + S.z;  // how far the pixel's point lies in front of Q, in depth
+        return -1;
+    return std::int64_t(int(py)) * std::int64_t(cx.frame.width) + std::int64_t(int(px));
+}
+
+// The test itself, at the pixel project_point() found.
+inline bool test_at(const Context& cx, const glm::vec3& q, std::int64_t idx)
+{
+    const float dq = -q.z;
+    const DepthTexel& st = cx.texels[size_t(idx)];
+    const float gap = dq + st.sz;  // how far the pixel's point lies in front of Q, in depth
     if (!(gap < cx.range_dist && gap > -cx.range_dist))
-        return false;
+        return false;  // out of range, or a background pixel (sz is NaN)
     // The bias never drops below float precision at this depth (~80 ulp of dq): with a
     // tiny radius the tests would otherwise compare rounding noise, and a 1e-4 change of
     // the input would flip them at random.
     const float bias = std::max(cx.bias_dist, 1e-5f * std::fabs(dq));
-    bool behind;
+    // q·n − d: the signed distance of Q from the tangent plane (times |n|).
+    const float qn = q.x * st.nx + q.y * st.ny + q.z * st.nz;
     if (cx.ortho) {
-        if (NS.z * NS.z > 0.01f) {
+        if (st.nz * st.nz > 0.01f) {
             // Q's ray is (q.x, q.y, z): it meets the tangent plane at depth ds.
-            float ds = -(S.z - (NS.x * (q.x - S.x) + NS.y * (q.y - S.y)) / NS.z);
-            behind = dq - ds > bias;
-        } else {
-            behind = glm::dot(q - S, NS) < -bias;
+            float ds = -(st.d - st.nx * q.x - st.ny * q.y) / st.nz;
+            return dq - ds > bias;
         }
-    } else {
-        const float qn = glm::dot(q, NS);
-        if (qn * qn > 0.01f * glm::dot(q, q)) {
-            // Q's ray is t·q (Q at t = 1): it meets the tangent plane at t_s.
-            float ts = glm::dot(S, NS) / qn;
-            behind = (1.0f - ts) * dq > bias;
-        } else {
-            // Grazing tangent plane (near a horizon or a silhouette): the intersection is
-            // ill-conditioned, so ask only which side of the plane Q is on.
-            behind = glm::dot(q - S, NS) < -bias;
-        }
+        return qn - st.d < -bias;
     }
-    if (behind)
-        sender = idx;
-    return behind;
+    if (qn * qn > 0.01f * (q.x * q.x + q.y * q.y + q.z * q.z)) {
+        // Q's ray is t·q (Q at t = 1): it meets the tangent plane at t_s.
+        float ts = st.d / qn;
+        return (1.0f - ts) * dq > bias;
+    }
+    // Grazing tangent plane (near a horizon or a silhouette): the intersection is
+    // ill-conditioned, so ask only which side of the plane Q is on.
+    return qn - st.d < -bias;
 }
 
 // Samples on a line (K steps per direction): the segment [0, r] along ω is tested at K
@@ -137,17 +148,43 @@ inline bool test_point(const Context& cx, const glm::vec3& q, size_t& sender)
 // visible surface is solid, up to the range check) a ray that meets a surface within r
 // ends behind it, so that one test finds every thick occluder. The K − 1 earlier points,
 // jittered within their strata, find the thin occluders a ray passes through.
-inline SampleHit test_direction(const Context& cx, const glm::vec3& p, const glm::vec3& w, float jitter,
-                                std::uint64_t& tests)
+//
+// The tests land all over the radius, so their cost is the memory access, not the
+// arithmetic: the points of a batch of directions are projected first and their texels
+// prefetched, then tested in order (the same arithmetic in the same order as one
+// direction at a time, so the same bits; only the loads overlap).
+constexpr int kProbeBatch = 64;  // points per batch (directions × line steps)
+
+struct Probe {
+    glm::vec3 q;
+    std::int64_t idx;  // pixel to test, or −1 (open)
+};
+
+// Projects direction w's K points into probes[0, K) and prefetches their texels.
+inline void probe_direction(const Context& cx, const glm::vec3& p, const glm::vec3& w, float jitter, Probe* probes)
 {
-    SampleHit h;
     const int K = cx.s.line_steps;
     const float r = cx.s.radius;
     for (int k = 0; k < K; ++k) {
         float t = k + 1 < K ? r * (float(k) + jitter) / float(K) : r;
+        Probe& pr = probes[k];
+        pr.q = p + t * w;
+        pr.idx = project_point(cx, pr.q);
+        if (pr.idx >= 0)
+            __builtin_prefetch(&cx.texels[size_t(pr.idx)]);
+    }
+}
+
+// The first occluded point of a direction's probes decides.
+inline SampleHit test_probes(const Context& cx, const Probe* probes, std::uint64_t& tests)
+{
+    SampleHit h;
+    const int K = cx.s.line_steps;
+    for (int k = 0; k < K; ++k) {
         ++tests;
-        if (test_point(cx, p + t * w, h.sender)) {
+        if (probes[k].idx >= 0 && test_at(cx, probes[k].q, probes[k].idx)) {
             h.occluded = true;
+            h.sender = size_t(probes[k].idx);
             return h;
         }
     }
@@ -182,33 +219,58 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
     const glm::vec3 T = ca * T0 + sa * B0, B = ca * B0 - sa * T0;
     const std::uint32_t ph = hash_combine(hash_combine(cx.s.seed ^ 0x2545f491u, std::uint32_t(gx)), std::uint32_t(gy));
 
+    // The frame in world space, for the environment look-ups: a sample's world direction
+    // is then a combination of three vectors (not a matrix product and a normalisation
+    // per sample; the look-up does not need unit length).
+    const bool env_map = cx.want_direct && !cx.env_constant;
+    glm::vec3 Tw(0.0f), Bw(0.0f), Nw(0.0f);
+    if (env_map) {
+        const float* R = cx.cam_to_world;
+        auto to_world = [R](const glm::vec3& v) {
+            return glm::vec3(R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z,
+                             R[6] * v.x + R[7] * v.y + R[8] * v.z);
+        };
+        Tw = to_world(T), Bw = to_world(B), Nw = to_world(N);
+    }
+
     const glm::vec3* pat = &cx.pattern[size_t(set) * size_t(cx.spp)];
     int open = 0;
     glm::vec3 bent(0.0f), dir_sum(0.0f), ind_sum(0.0f);
     std::uint64_t tests = 0, lookups = 0, rays = 0;
+    const int K = cx.s.line_steps;
+    const int batch = std::max(1, kProbeBatch / K);  // directions per batch
+    Probe probes[kProbeBatch > 0 ? kProbeBatch : 1];
+    glm::vec3 dirs[kProbeBatch];
     for (int k = 0; k < cx.spp; ++k) {
+        const int b = k % batch;
+        if (b == 0 && !cx.rays) {
+            // Project the next batch of directions, prefetching what their tests read.
+            for (int j = k; j < std::min(cx.spp, k + batch); ++j) {
+                const glm::vec3& lj = pat[j];
+                dirs[j - k] = lj.x * T + lj.y * B + lj.z * N;
+                float jitter = hash_to_unit(hash_combine(ph, std::uint32_t(j)));
+                probe_direction(cx, P, dirs[j - k], jitter, &probes[size_t(j - k) * size_t(K)]);
+            }
+        }
         const glm::vec3& l = pat[k];
-        const glm::vec3 w = l.x * T + l.y * B + l.z * N;
-        float jitter = hash_to_unit(hash_combine(ph, std::uint32_t(k)));
+        const glm::vec3 w = cx.rays ? l.x * T + l.y * B + l.z * N : dirs[b];
         SampleHit h;
         if (cx.rays) {
             ++rays;
             h.occluded = cx.rays->trace(P, N, w, cx.want_indirect, h.sender, h.hit);
         } else {
-            h = test_direction(cx, P, w, jitter, tests);
+            h = test_probes(cx, &probes[size_t(b) * size_t(K)], tests);
         }
         if (!h.occluded) {
             ++open;
             bent += w;
-            if (cx.want_direct && !cx.env_constant) {
+            if (env_map) {
                 // Cosine-weighted sampling (pdf cos θ/π) turns eq. (1)'s
                 // Σ ρ/π L_in V cos θ Δω into the mean of L_in·V; ρ is left out
                 // (albedo-free layer). L_in is pre-filtered to one sample's solid angle.
-                float wa[3] = {w.x, w.y, w.z};
-                double wd[3];
-                f.camera.camera_to_world_dir(wa, wd);
+                const glm::vec3 ww = l.x * Tw + l.y * Bw + l.z * Nw;
                 float L[3];
-                cx.env.lookup(wd, cx.env_solid_angle, L);
+                cx.env_table->lookup(ww.x, ww.y, ww.z, L);
                 ++lookups;
                 dir_sum += glm::vec3(L[0], L[1], L[2]);
             }
@@ -294,7 +356,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     }
 
     Context cx{frame, s, env, false, false, false, false, false, {0, 0, 0}, 0, 0, 0, 0, 0, 0,
-               false, 0, 0, 0, 0, 0, 0, {}};
+               false, 0, 0, 0, 0, 0, 0, {}, nullptr, {}, nullptr, nullptr};
     cx.want_ao = (s.effects & kEffectAO) != 0;
     cx.want_direct = (s.effects & kEffectDirect) != 0;
     // The bounce needs the senders' direct radiance: without the AOV there is no effect.
@@ -315,6 +377,21 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.cx = float(frame.camera.cx - frame.origin_x), cx.cy = float(frame.camera.cy - frame.origin_y);
     cx.width_f = float(frame.width), cx.height_f = float(frame.height);
     cx.rays = occluders ? &rays : nullptr;
+    // The environment pre-filtered to that solid angle, as a table (env_table.h).
+    detail::EnvTable env_table;
+    if (cx.want_direct && !cx.env_constant) {
+        env_table.build(env, cx.env_solid_angle, nthreads);
+        cx.env_table = &env_table;
+    }
+    {
+        // Directions go to world space with the transpose of world_to_camera's rotation
+        // part, as Camera::camera_to_world_dir does (it also normalises; the look-up
+        // does not need that).
+        const Mat4d& m = frame.camera.world_to_camera;
+        for (int j = 0; j < 3; ++j)
+            for (int i = 0; i < 3; ++i)
+                cx.cam_to_world[3 * j + i] = float(m[size_t(4 * i + j)]);
+    }
 
     // Each pixel gets a whole stratified set of its own — a Hammersley set of spp points
     // (u1 = (k + ξ)/spp radial, u2 = radical inverse azimuthal) — so that its own estimate
@@ -333,6 +410,27 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
 
     const int W = frame.width, H = frame.height;
     const size_t n = frame.pixels();
+
+    // The frame packed for the depth tests (20 bytes a pixel; the ray-cast path does not
+    // test depths).
+    std::vector<DepthTexel> texels;
+    if (!cx.rays) {
+        texels.resize(n);
+        parallel_for(H, nthreads, [&](int y0, int y1) {
+            const float nan = std::numeric_limits<float>::quiet_NaN();
+            for (size_t i = size_t(y0) * size_t(W); i < size_t(y1) * size_t(W); ++i) {
+                DepthTexel& t = texels[i];
+                if (!frame.valid[i]) {
+                    t = DepthTexel{nan, 0, 0, 0, 0};
+                    continue;
+                }
+                const glm::vec3 S(frame.position[3 * i], frame.position[3 * i + 1], frame.position[3 * i + 2]);
+                const glm::vec3 NS(frame.normal[3 * i], frame.normal[3 * i + 1], frame.normal[3 * i + 2]);
+                t = DepthTexel{S.z, NS.x, NS.y, NS.z, glm::dot(S, NS)};
+            }
+        });
+        cx.texels = texels.data();
+    }
     std::vector<float> ao(n, 1.0f), direct, indirect, bent;
     if (cx.want_direct)
         direct.assign(3 * n, 0.0f);
@@ -378,6 +476,8 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                 }
             }
     });
+    std::vector<DepthTexel>().swap(texels);  // not needed past the estimate: lower peak memory
+    cx.texels = nullptr;
 
     if (s.blur && (cx.M > 1 || s.blur_radius > 0)) {
         int radius = s.blur_radius > 0 ? s.blur_radius : std::max(1, cx.M / 2);
