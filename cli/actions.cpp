@@ -291,7 +291,7 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
         if (peel == "mesh") {
             in.first_layer = false;
             in.mesh = mesh;
-            sources = "mesh " + opt.mesh;
+            sources = "mesh " + opt.mesh + (opt.views.empty() ? "" : "; --view not used: the mesh is the whole scene");
         } else {
             in.layers = std::move(file_layers);
             for (const ssdo::Frame& v : views)

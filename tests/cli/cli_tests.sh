@@ -511,6 +511,13 @@ PYEOF
   grep -q "dropped 'Zback'" <<<"$out" || fail "the NaN layer is not reported as dropped: $out"
   grep -q "visibility: depth buffer (auto:" <<<"$out" || fail "a dropped layer must leave auto off: $out"
   err=$("$SSDO" "$T/p.exr" --view "$T/missing.exr" -o "$T/x.exr" -q 2>&1); [ $? -eq 1 ] || fail "a missing --view must fail the frame"
+  # In a sequence a --view with a frame pattern follows the frame.
+  cp "$T/pz.exr" "$T/s.0001.exr"; cp "$T/pz.exr" "$T/s.0002.exr"; cp "$T/v.exr" "$T/v.0001.exr"; cp "$T/v.exr" "$T/v.0002.exr"
+  out=$("$SSDO" "$T/s.#.exr" --view "$T/v.#.exr" -o "$T/o.#.exr" --effects ao -v) || fail "sequence with --view"
+  [ "$(grep -c "first layer + 1 file layer + 1 view" <<<"$out")" -eq 2 ] || fail "each frame should use its view: $out"
+  rm "$T/v.0002.exr"
+  "$SSDO" "$T/s.#.exr" --view "$T/v.#.exr" -o "$T/q.#.exr" --effects ao -q 2>/dev/null; [ $? -eq 1 ] || fail "a frame whose view is missing must fail"
+  [ -f "$T/q.0001.exr" ] && [ ! -f "$T/q.0002.exr" ] || fail "frame 1 should be written, frame 2 not"
   grep -q "missing.exr" <<<"$err" || fail "the error does not name the view: $err"
   $PY - "$T" <<'PYEOF' || fail "layers / view metadata or errors"
 import sys, OpenImageIO as oiio, numpy as np

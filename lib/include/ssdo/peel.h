@@ -3,7 +3,9 @@
 /// @file peel.h
 /// Embree-assisted depth-peel correction: surfaces rebuilt from every depth layer there
 /// is (the frame's own first layer, further layers such as a renderer's back-face /
-/// second-hit `Zback` or separately peeled parts, and a user mesh), committed once into
+/// second-hit `Zback`, deep samples or separately peeled parts — read_depth_layers() in
+/// io.h —, the first layers of renders of the same frame from other cameras, and a user
+/// mesh), committed once into
 /// an immutable ray-castable scene, the Occluders. compute() given Occluders decides each
 /// hemisphere sample's visibility by a ray cast instead of the depth-buffer line test
 /// (compute.h), which removes the two classic misclassifications of screen space
