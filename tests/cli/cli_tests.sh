@@ -531,7 +531,7 @@ for n in ("first", "layers", "view", "auto"):
     a, vis = load(n); e[n] = float(np.sqrt(np.mean((a - ref) ** 2))); print(n, round(e[n], 4), vis)
     assert vis.startswith({"first": "peel layers (first layer,", "layers": "peel layers (auto:", "view": "peel layers (auto:",
                            "auto": "depth buffer (auto:"}[n]), vis
-# Measured: depth buffer 0.150, first layer 0.0436, + Zback 0.0404, + Zback + view 0.0277.
+# Measured (whole image): depth buffer 0.071, first layer 0.0436, + Zback 0.0404, + Zback + view 0.0277.
 assert e["layers"] < e["first"] < e["auto"], e
 assert e["view"] < 0.9 * e["layers"], e
 PYEOF
