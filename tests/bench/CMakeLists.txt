@@ -6,6 +6,11 @@ if(benchmark_FOUND AND SSDO_WITH_EMBREE)
   target_link_libraries(ssdo_bench PRIVATE ssdo ssdo_flags benchmark::benchmark)
   add_executable(ssdo_bench_peel bench_peel.cpp)
   target_link_libraries(ssdo_bench_peel PRIVATE ssdo ssdo_flags benchmark::benchmark)
+  # What the plan saves: --effects ao vs all, constant vs map environment, a mostly-sky
+  # frame vs the full one, open tiles skipped or not (uses the internal tile-skip switch).
+  add_executable(ssdo_bench_plan bench_plan.cpp)
+  target_include_directories(ssdo_bench_plan PRIVATE ${PROJECT_SOURCE_DIR}/lib/src ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(ssdo_bench_plan PRIVATE ssdo ssdo_flags benchmark::benchmark glm::glm)
 endif()
 
 

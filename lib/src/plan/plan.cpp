@@ -137,7 +137,8 @@ std::string Plan::to_string() const
     os << "plan:\n";
     for (const PlanStep& st : steps)
         os << "  " << (st.run ? "run  " : "skip ") << st.effect << ": " << st.how << "\n";
-    os << "  pixels: " << pixels_foreground << " of " << pixels_total << " estimated (the rest is background)\n";
+    os << "  pixels: " << pixels_foreground << " of " << pixels_total
+       << " in the foreground (the rest is background: never estimated)\n";
     os << "  estimated cost: " << estimated_samples << " samples, " << estimated_depth_tests << " depth tests, "
        << estimated_env_lookups << " environment look-ups (at most: open tiles, where no occluder can lie within "
           "the radius, are not sampled)\n";
