@@ -467,7 +467,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                 estimate_pixel(cx, x, y, o, cnt);
                 ao[i] = o.ao;
                 for (int c = 0; c < 3; ++c) {
-                    if (cx.want_direct)
+                    if (cx.want_direct && !cx.env_constant)  // constant: from the blurred AO below
                         direct[3 * i + size_t(c)] = o.direct[c];
                     if (cx.want_indirect)
                         indirect[3 * i + size_t(c)] = o.indirect[c];
@@ -482,10 +482,19 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     if (s.blur && (cx.M > 1 || s.blur_radius > 0)) {
         int radius = s.blur_radius > 0 ? s.blur_radius : std::max(1, cx.M / 2);
         geometry_blur(ao, 1, frame, radius, s.blur_depth_tolerance, nthreads);
-        geometry_blur(direct, 3, frame, radius, s.blur_depth_tolerance, nthreads);
+        if (!cx.env_constant)
+            geometry_blur(direct, 3, frame, radius, s.blur_depth_tolerance, nthreads);
         geometry_blur(indirect, 3, frame, radius, s.blur_depth_tolerance, nthreads);
         geometry_blur(bent, 3, frame, radius, s.blur_depth_tolerance, nthreads);
     }
+
+    // A constant environment's direct light is AO · L (the blur is linear, so blurring
+    // AO · L is AO's blur times L): made from the blurred AO, one blur fewer.
+    if (cx.want_direct && cx.env_constant)
+        for (size_t i = 0; i < n; ++i)
+            if (frame.valid[i])
+                for (int c = 0; c < 3; ++c)
+                    direct[3 * i + size_t(c)] = ao[i] * cx.env_mean[c];
 
     // Compose: clamp to the layers' ranges (finite, AO in [0,1], light ≥ 0), bent
     // normals renormalised after the blur, beauty from albedo.
