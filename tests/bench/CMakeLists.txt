@@ -1,5 +1,8 @@
 # Benchmarks: built by default, never run by ctest (tests never assert on time).
 # Run: build/tests/bench/ssdo_bench, build/tests/bench/ssdo_bench_peel  (see tests/bench/README.md)
+# ssdo_bench_file times the phases of a run on a given EXR (tests/bench/end_to_end.sh).
+add_executable(ssdo_bench_file bench_file.cpp)
+target_link_libraries(ssdo_bench_file PRIVATE ssdo ssdo_flags)
 find_package(benchmark CONFIG)
 if(benchmark_FOUND AND SSDO_WITH_EMBREE)
   add_executable(ssdo_bench bench_estimators.cpp)

@@ -66,15 +66,20 @@ void run(benchmark::State& state, const std::string& scene, unsigned effects, bo
 
 void register_all()
 {
+    // Process CPU time (all threads) beside the wall time: on a shared machine the CPU
+    // column is what other processes' load does not inflate.
+    auto reg = [](const std::string& name, const std::string& scene, unsigned effects, bool map) {
+        benchmark::RegisterBenchmark(name.c_str(), run, scene, effects, map)
+            ->MeasureProcessCPUTime()
+            ->UseRealTime()
+            ->Unit(benchmark::kMillisecond);
+    };
     for (const char* sc : {"cornell", "spheres", "pillars"}) {
         std::string n(sc);
-        benchmark::RegisterBenchmark((n + "/ao").c_str(), run, n, unsigned(ssdo::kEffectAO), false);
-        benchmark::RegisterBenchmark((n + "/ao+direct(const)").c_str(), run, n,
-                                     unsigned(ssdo::kEffectAO | ssdo::kEffectDirect), false);
-        benchmark::RegisterBenchmark((n + "/ao+direct(map)").c_str(), run, n,
-                                     unsigned(ssdo::kEffectAO | ssdo::kEffectDirect), true);
-        benchmark::RegisterBenchmark((n + "/ao+direct+indirect(map)").c_str(), run, n, unsigned(ssdo::kEffectAll),
-                                     true);
+        reg(n + "/ao", n, unsigned(ssdo::kEffectAO), false);
+        reg(n + "/ao+direct(const)", n, unsigned(ssdo::kEffectAO | ssdo::kEffectDirect), false);
+        reg(n + "/ao+direct(map)", n, unsigned(ssdo::kEffectAO | ssdo::kEffectDirect), true);
+        reg(n + "/ao+direct+indirect(map)", n, unsigned(ssdo::kEffectAll), true);
     }
 }
 

@@ -1,0 +1,131 @@
+// SPDX-License-Identifier: Apache-2.0
+// ssdo_bench_file IN.exr [--runs N] [--env MAP.exr [--env-up y|z]] [--threads N]
+//
+// The phases of `ssdo IN.exr -o OUT.exr` on one real file, timed apart: read_frame(),
+// compute() for AO alone, AO + direct and all three effects (constant environment, and
+// a lat-long map with --env), and write_result() (pass-through of every input channel).
+// Each is the median of --runs runs (default 3), as wall time and as process CPU time
+// (all threads: what other processes' load on a shared machine does not inflate).
+// Used by tests/bench/end_to_end.sh; prints one "key value" line per measurement.
+#include <ssdo/ssdo.h>
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+double process_cpu_s()
+{
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+struct Timing {
+    double wall_s = 0, cpu_s = 0;
+};
+
+// Median (by wall time; the CPU time of the same runs, by its own median) of `runs` calls.
+Timing measure(int runs, const std::function<bool()>& fn)
+{
+    std::vector<double> wall, cpu;
+    for (int r = 0; r < runs; ++r) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const double c0 = process_cpu_s();
+        if (!fn()) {
+            std::fprintf(stderr, "ssdo_bench_file: a call failed\n");
+            std::exit(1);
+        }
+        cpu.push_back(process_cpu_s() - c0);
+        wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(wall.begin(), wall.end());
+    std::sort(cpu.begin(), cpu.end());
+    return Timing{wall[wall.size() / 2], cpu[cpu.size() / 2]};
+}
+
+void print(const char* key, const Timing& t)
+{
+    std::printf("%-28s wall_s %.4f cpu_s %.4f\n", key, t.wall_s, t.cpu_s);
+}
+
+int usage()
+{
+    std::fprintf(stderr, "usage: ssdo_bench_file IN.exr [--runs N] [--env MAP.exr [--env-up y|z]] [--threads N] "
+                         "[--out DIR]\n");
+    return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    std::string in, env_path, out_dir = "/tmp";
+    int runs = 3, threads = 0;
+    ssdo::Environment::Up up = ssdo::Environment::Up::Y;
+    for (int i = 1; i < argc; ++i) {
+        std::string a = argv[i];
+        auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
+        if (a == "--runs")
+            runs = std::max(1, std::atoi(next().c_str()));
+        else if (a == "--env")
+            env_path = next();
+        else if (a == "--env-up")
+            up = next() == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y;
+        else if (a == "--threads")
+            threads = std::atoi(next().c_str());
+        else if (a == "--out")
+            out_dir = next();
+        else if (!a.empty() && a[0] == '-')
+            return usage();
+        else
+            in = a;
+    }
+    if (in.empty())
+        return usage();
+
+    ssdo::Frame frame;
+    print("read_frame", measure(runs, [&] { return bool(ssdo::read_frame(frame, in)); }));
+    std::printf("%-28s %d x %d, %zu of %zu pixels valid, %u hw threads\n", "frame", frame.width, frame.height,
+                size_t(std::count(frame.valid.begin(), frame.valid.end(), std::uint8_t(1))), frame.pixels(),
+                std::thread::hardware_concurrency());
+
+    const ssdo::Environment sky = ssdo::Environment::constant(0.6f, 0.7f, 0.9f);
+    ssdo::Environment map;
+    if (!env_path.empty() && !ssdo::Environment::load(env_path, up, 0.0f, map)) {
+        std::fprintf(stderr, "ssdo_bench_file: cannot load %s\n", env_path.c_str());
+        return 1;
+    }
+    ssdo::Result result;
+    auto run = [&](const char* key, unsigned effects, const ssdo::Environment& env) {
+        ssdo::Settings s;  // the defaults, as `ssdo IN -o OUT`
+        s.effects = effects;
+        ssdo::Counters cnt;
+        print(key, measure(runs, [&] { return bool(ssdo::compute(result, frame, env, s, threads, &cnt)); }));
+        std::printf("%-28s samples %llu depth_tests %llu env_lookups %llu\n", (std::string(key) + ".counts").c_str(),
+                    (unsigned long long)cnt.samples, (unsigned long long)cnt.depth_tests,
+                    (unsigned long long)cnt.env_lookups);
+    };
+    run("compute.ao", ssdo::kEffectAO, sky);
+    run("compute.ao+direct", ssdo::kEffectAO | ssdo::kEffectDirect, sky);
+    run("compute.all", ssdo::kEffectAll, sky);
+    if (!env_path.empty()) {
+        run("compute.ao+direct.map", ssdo::kEffectAO | ssdo::kEffectDirect, map);
+        run("compute.all.map", ssdo::kEffectAll, map);
+    }
+    // The last result (all effects) written as the CLI does: every input channel passed
+    // through, the new layers added, zip.
+    const std::string out = out_dir + "/ssdo_bench_file_out.exr";
+    print("write_result", measure(runs, [&] { return bool(ssdo::write_result(out, result, in)); }));
+    std::remove(out.c_str());
+    return 0;
+}

@@ -1,0 +1,139 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# End-to-end cost of `ssdo IN.exr -o OUT.exr` against `oiiotool IN.exr -o OUT.exr` (read
+# and write the same file, nothing computed), side by side in one run, on a 1920×1080 EXR
+# with 26 channels; then the phases apart (ssdo_bench_file: read, compute for AO / + direct
+# / + bounce, write), peak memory (/usr/bin/time -v's maximum resident set size) against
+# the bytes of the channels read, and the machine. See tests/bench/README.md.
+#
+#   bash tests/bench/end_to_end.sh [OUTDIR]            # OUTDIR keeps the files and summary.txt
+#   BUILD_DIR=build SIZE=1920x1080 RUNS=3 SCENE=cornell bash tests/bench/end_to_end.sh
+set -euo pipefail
+
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+BUILD_DIR=${BUILD_DIR:-$ROOT/build}
+SIZE=${SIZE:-1920x1080}
+RUNS=${RUNS:-3}
+SCENE=${SCENE:-cornell}
+ENV_MAP=${ENV_MAP:-$ROOT/tests/data/spheres_env.exr}
+SSDO=$BUILD_DIR/cli/ssdo
+BENCH=$BUILD_DIR/tests/bench/ssdo_bench_file
+OUT=${1:-$(mktemp -d /tmp/ssdo_e2e.XXXXXX)}
+mkdir -p "$OUT"
+
+for tool in "$SSDO" "$BENCH"; do
+    [[ -x $tool ]] || { echo "end_to_end.sh: $tool not built (bash scripts/build.sh, or set BUILD_DIR)" >&2; exit 2; }
+done
+command -v oiiotool >/dev/null || { echo "end_to_end.sh: oiiotool not found (apt-get install openimageio-tools)" >&2; exit 2; }
+[[ -x /usr/bin/time ]] || { echo "end_to_end.sh: /usr/bin/time not found (apt-get install time)" >&2; exit 2; }
+
+SUMMARY=$OUT/summary.txt
+: >"$SUMMARY"
+say() { echo "$@" | tee -a "$SUMMARY"; }
+
+say "== machine"
+say "nproc: $(nproc)"
+say "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
+say "memory: $(awk '/MemTotal/ {printf "%.1f GiB", $2 / 1048576}' /proc/meminfo)"
+say "kernel: $(uname -sr)"
+say "oiiotool: $(oiiotool --version 2>&1 | head -1); ssdo: $("$SSDO" --version 2>&1 | head -1)"
+say "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
+
+# --- the input: a built-in scene (14 channels) plus 12 more, as a renderer's file has
+# (specular, emission, a cryptomatte-like and a motion layer; copies of existing data).
+IN=$OUT/in.exr
+"$SSDO" scene "$SCENE" --size "$SIZE" -o "$OUT/aovs.exr" -q
+oiiotool "$OUT/aovs.exr" --dup \
+    --ch albedo.R,albedo.G,albedo.B,direct.R,direct.G,direct.B,N.X,N.Y,N.Z,P.X,P.Y,P.Z \
+    --chnames spec.R,spec.G,spec.B,emit.R,emit.G,emit.B,crypto.R,crypto.G,crypto.B,motion.X,motion.Y,motion.Z \
+    --chappend --compression zip -o "$IN"
+CHANNELS=$(oiiotool --info -v "$IN" | sed -n 's/.*channel list: //p' | head -1)
+NCH=$(echo "$CHANNELS" | tr ',' '\n' | grep -c .)
+W=${SIZE%x*}; H=${SIZE#*x}
+say ""
+say "== input: $IN ($SCENE, ${W}x${H}, $NCH channels float, zip, $(du -k "$IN" | cut -f1) KiB)"
+"$SSDO" "$IN" --explain >"$OUT/explain.txt" 2>&1 || true
+READ_LIST=$(awk '/channels read:/ {getline; sub(/^ *part [0-9]+: */, ""); print; exit}' "$OUT/explain.txt")
+if [[ -z $READ_LIST ]]; then  # an ssdo without --explain: the scene's own channels are what it reads
+    READ_LIST=$(oiiotool --info -v "$OUT/aovs.exr" | sed -n 's/.*channel list: //p' | head -1)
+fi
+NREAD=$(echo "$READ_LIST" | tr ',' '\n' | grep -c .)
+say "channels ssdo's plan reads: $NREAD ($READ_LIST)"
+
+# --- end to end, side by side: the commands alternate, RUNS times each.
+# /usr/bin/time: %e wall s, %U user s, %S system s, %M max RSS KiB.
+declare -A T
+run_timed() {  # name, command...
+    local name=$1; shift
+    /usr/bin/time -f "%e %U %S %M" -o "$OUT/time.$name" "$@" >/dev/null 2>"$OUT/err.$name" || {
+        echo "end_to_end.sh: '$*' failed:" >&2; cat "$OUT/err.$name" >&2; exit 1; }
+    T[$name]+="$(cat "$OUT/time.$name")"$'\n'
+}
+for ((r = 1; r <= RUNS; ++r)); do
+    run_timed oiiotool oiiotool "$IN" -o "$OUT/out_oiiotool.exr"
+    run_timed ssdo "$SSDO" "$IN" -o "$OUT/out_ssdo.exr" -q
+    run_timed ssdo_ao "$SSDO" "$IN" -o "$OUT/out_ssdo_ao.exr" --effects ao -q
+    run_timed ssdo_direct "$SSDO" "$IN" -o "$OUT/out_ssdo_direct.exr" --effects ao,direct -q
+done
+# median of column $2 (1 = wall, 2 = cpu = user + system, 3 = max RSS KiB) of name $1
+med() {
+    echo -n "${T[$1]}" | awk -v c="$2" '{v = (c == 1) ? $1 : (c == 2) ? $2 + $3 : $4; print v}' | sort -g |
+        awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}'
+}
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN {printf "%.2f", (b > 0) ? a / b : 0}'; }
+verdict() { awk -v v="$1" -v t="$2" 'BEGIN {print (v <= t) ? "met" : "missed"}'; }
+
+say ""
+say "== end to end (median of $RUNS alternating runs; cpu = user + system, all threads)"
+printf '%-44s %8s %8s %10s\n' command wall_s cpu_s maxrss_MiB | tee -a "$SUMMARY"
+for name in oiiotool ssdo ssdo_direct ssdo_ao; do
+    case $name in
+        oiiotool) label="oiiotool in.exr -o out.exr" ;;
+        ssdo) label="ssdo in.exr -o out.exr (AO+direct+bounce)" ;;
+        ssdo_direct) label="ssdo ... --effects ao,direct" ;;
+        ssdo_ao) label="ssdo ... --effects ao" ;;
+    esac
+    printf '%-44s %8.2f %8.2f %10.0f\n' "$label" "$(med $name 1)" "$(med $name 2)" \
+        "$(awk -v k="$(med $name 3)" 'BEGIN {print k / 1024}')" | tee -a "$SUMMARY"
+done
+
+# --- the phases apart, with the default settings, as the CLI runs them.
+"$BENCH" "$IN" --runs "$RUNS" --env "$ENV_MAP" --env-up z --out "$OUT" >"$OUT/phases.txt"
+say ""
+say "== phases (ssdo_bench_file, median of $RUNS; env map for the .map rows: $(basename "$ENV_MAP"))"
+tee -a "$SUMMARY" <"$OUT/phases.txt"
+ph() { awk -v k="$1" -v c="$2" '$1 == k {for (i = 2; i < NF; ++i) if ($i == c) print $(i + 1)}' "$OUT/phases.txt"; }
+
+# --- ratios against the targets (tests/bench/README.md).
+E2E=$(ratio "$(med ssdo 1)" "$(med oiiotool 1)")
+E2E_CPU=$(ratio "$(med ssdo 2)" "$(med oiiotool 2)")
+DIR_AO=$(ratio "$(ph compute.ao+direct cpu_s)" "$(ph compute.ao cpu_s)")
+DIR_AO_MAP=$(ratio "$(ph compute.ao+direct.map cpu_s)" "$(ph compute.ao cpu_s)")
+BOUNCE_DIR=$(ratio "$(ph compute.all cpu_s)" "$(ph compute.ao+direct cpu_s)")
+BOUNCE_DIR_MAP=$(ratio "$(ph compute.all.map cpu_s)" "$(ph compute.ao+direct.map cpu_s)")
+COMPUTE=$(ph compute.all wall_s)
+COMPUTE_CPU=$(ph compute.all cpu_s)
+NCORES=$(nproc)
+COMPUTE_IDLE=$(awk -v c="$COMPUTE_CPU" -v n="$NCORES" 'BEGIN {printf "%.3f", c / n}')
+BYTES_READ=$((NREAD * 4 * W * H))
+BYTES_ALL=$((NCH * 4 * W * H))
+RSS=$(( $(med ssdo 3) * 1024 ))
+# What the process holds before it reads anything (its shared libraries: OIIO, OCIO,
+# Embree, …): `ssdo --version`'s peak. The working memory is the rest.
+/usr/bin/time -f "%M" -o "$OUT/time.base" "$SSDO" --version >/dev/null
+RSS0=$(( $(cat "$OUT/time.base") * 1024 ))
+OIIO_RSS=$(( $(med oiiotool 3) * 1024 ))
+MEM=$(ratio "$((RSS - RSS0))" "$BYTES_READ")
+MEM_ALL=$(ratio "$((RSS - RSS0))" "$BYTES_ALL")
+MEM_OIIO=$(ratio "$RSS" "$OIIO_RSS")
+say ""
+say "== ratios (targets in brackets)"
+say "end to end, ssdo / oiiotool:        wall ${E2E}x, cpu ${E2E_CPU}x   [<= 1.5x wall: $(verdict "$E2E" 1.5)]"
+say "compute alone (all effects):        wall ${COMPUTE} s, cpu ${COMPUTE_CPU} s = ${COMPUTE_IDLE} s on $NCORES idle cores   [<= 0.3 s: $(verdict "$COMPUTE_IDLE" 0.3) (cpu / cores)]"
+say "direct over AO (cpu):               constant sky ${DIR_AO}x, env map ${DIR_AO_MAP}x   [<= 1.05x: $(verdict "$DIR_AO" 1.05) / $(verdict "$DIR_AO_MAP" 1.05)]"
+say "bounce over direct (cpu):           constant sky ${BOUNCE_DIR}x, env map ${BOUNCE_DIR_MAP}x   [<= 1.30x: $(verdict "$BOUNCE_DIR" 1.30) / $(verdict "$BOUNCE_DIR_MAP" 1.30)]"
+say "peak memory / bytes of channels read: ${MEM}x (peak RSS $((RSS / 1048576)) MiB − $((RSS0 / 1048576)) MiB of libraries = $(((RSS - RSS0) / 1048576)) MiB, against $NREAD channels × 4 B × ${W}x${H} = $((BYTES_READ / 1048576)) MiB; against all $NCH channels: ${MEM_ALL}x; peak RSS against oiiotool's: ${MEM_OIIO}x)   [<= 2x: $(verdict "$MEM" 2)]"
+say "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
+say ""
+say "files and raw timings: $OUT (summary.txt, phases.txt, time.*)"
+rm -f "$OUT"/out_*.exr
