@@ -10,8 +10,9 @@
 // with ρ = 1.01 r + 1e-6 (|p|max + r) the reach of a test point (r = Settings::radius),
 // |q|max = |p|max + ρ, b = bias · r (Context::bias_dist) and
 //   e_w   = 40 ε_n + 1e-5                          (how far below N a direction can dip)
-//   δ     = 2 ε_p + D ε_n + r (e_w + 2.02 ε_n) + 1e-7 (S + |q|max)
-//   (A)   c0 + ε_p + 1.01 r + |q|max (ε_n + 1e-6) < 0    (the camera is more than r above the plane)
+//   δ     = 2 ε_p + D ε_n + r (e_w + 2.02 ε_n) + 2e-7 (S + |q|max + r)   (the last: q's rounding)
+//   (A)   c0 + ε_p + 1.01 r + |q|max (ε_n + 1e-6) < 0 and c0 + ε_p + S (ε_n + 1e-6) < 0
+//         (the camera is more than r above the plane, and on its lit side)
 //   (B)   10.1 δ + 4e-5 (S + |q|max) ≤ b                 (every deviation is well inside the bias)
 //   (C)   every test point is in front of the camera: depth(p)min − ρ > 0; ε_n ≤ 1e-4.
 //
@@ -238,8 +239,8 @@ bool TileSkip::open(const Tile& t) const
         }
     const double D = dist3(lo, hi);
     const double e_w = 40.0 * en + 1e-5;
-    const double delta = 2.0 * ep + D * en + r * (e_w + 2.02 * en) + 1e-7 * (S + qmax);
-    const bool A = c0 + ep + 1.01 * r + qmax * (en + 1e-6) < 0;
+    const double delta = 2.0 * ep + D * en + r * (e_w + 2.02 * en) + 2e-7 * (S + qmax + r);
+    const bool A = c0 + ep + 1.01 * r + qmax * (en + 1e-6) < 0 && c0 + ep + S * (en + 1e-6) < 0;
     const bool B = 10.1 * delta + 4e-5 * (S + qmax) <= bias_dist_;
     return A && B;
 }
