@@ -82,10 +82,14 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
                        : !(p.effects & (kEffectDirect | kEffectIndirect)) ? "no light layer runs"
                                                                           : "no albedo AOV"});
 
-    if (!(p.effects & s.effects))
+    if (!(p.effects & s.effects)) {
+        std::string why;
+        for (const PlanStep& st : p.steps)
+            if (st.effect != "beauty" && st.how != "not requested")
+                why += (why.empty() ? "" : "; ") + st.effect + ": " + st.how;
         return Status::Error("none of the requested effects (" + format_effects(s.effects) +
-                             ") can run on this frame: " +
-                             (frame.direct.empty() ? "it has no direct-light AOV" : "its inputs are empty"));
+                             ") can run on this frame: " + why);
+    }
     // Something must be estimated for direct/indirect even when AO is not written.
     const bool estimate = (p.effects & kEffectAll) != 0;
     p.estimated_samples = estimate ? p.pixels_foreground * spp : 0;

@@ -124,6 +124,12 @@ TEST(Plan, BlackConstantEnvironmentSkipsDirect)
     Plan plan;
     ASSERT_TRUE(make_plan(plan, f, Environment::constant(0, 0, 0), Settings{}));
     EXPECT_FALSE(plan.effects & kEffectDirect);
+    Settings only_direct;
+    only_direct.effects = kEffectDirect;
+    Status st = make_plan(plan, f, Environment::constant(0, 0, 0), only_direct);
+    EXPECT_FALSE(st);
+    EXPECT_NE(st.message().find("direct: the environment is black"), std::string::npos) << st.message();
+    ASSERT_TRUE(make_plan(plan, f, Environment::constant(0, 0, 0), Settings{}));
     Settings planned;
     planned.effects = plan.effects;
     Result shortcut, full;
