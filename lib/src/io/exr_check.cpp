@@ -238,8 +238,13 @@ public:
             if (Status s = header(p); !s)
                 return s;
             if (!multipart_) {
+                // A single image part is what the version field says; a type attribute that
+                // says otherwise would leave OpenEXR and this walk counting different chunks.
+                const char* flagged = single_tiled ? "tiledimage" : "scanlineimage";
+                if (!single_deep && !p.type.empty() && p.type != flagged)
+                    return fail("type attribute '" + p.type + "' disagrees with the version field (" + flagged + ")");
                 if (!single_deep)
-                    p.type = single_tiled ? "tiledimage" : "scanlineimage";
+                    p.type = flagged;
                 else if (p.type.empty())
                     p.type = single_tiled ? "deeptile" : "deepscanline";
             }
@@ -490,7 +495,11 @@ private:
             return fail(p, "unknown part type '" + p.type + "'");
         }
         if (scanline) {
+            // OpenEXR buffers a whole chunk of lines, however few the window has.
             const std::int64_t lpc = kLinesPerChunk[p.compression];
+            if (lpc * w > opt_.max_pixels)
+                return fail(p, "chunks of " + num(lpc) + " lines x " + num(w) + " pixels exceed the limit of " +
+                                   num(opt_.max_pixels) + " pixels");
             n = std::uint64_t((h + lpc - 1) / lpc);
         } else {
             if (!p.has_tiles)

@@ -29,8 +29,10 @@ namespace io {
 ///   declared size, a preview / string vector / float vector whose content disagrees with
 ///   its declared size, an attribute name longer than 255 characters;
 /// - a data or display window that is empty, inverted or beyond ±2^30 (OpenEXR's bound);
-///   a data window over `opt.max_pixels`; a tile over `opt.max_pixels`; an unknown
-///   compression, part type, level or rounding mode;
+///   a data window over `opt.max_pixels`; a chunk over `opt.max_pixels` (a tile, or the
+///   compression's lines per chunk × the window's width: OpenEXR buffers whole chunks); an
+///   unknown compression, part type, level or rounding mode; a single-part type attribute
+///   that disagrees with the version field;
 /// - a chunkCount that disagrees with the data window, compression and tiling, and an
 ///   offset table (every part's chunk count × 8 bytes) that the file is too short to hold.
 /// Reads only the headers (streamed, never more than a channel entry or a small value at

@@ -391,6 +391,14 @@ TEST_F(ExrCheck, WindowsThatLie)
     expect_refused(single_part(h, 3), "empty or inverted display window", "display window");
     ro.max_pixels = 11;
     expect_refused(single_part(Header(), 3), "exceeds the limit of 11 pixels", "max_pixels");
+    // A window within the limit whose chunks are not: DWAB buffers 256 lines of 4 pixels.
+    ro.max_pixels = 1000;
+    Header wide;
+    wide.compression = 9;
+    expect_refused(single_part(wide, 1, false), "chunks of 256 lines x 4 pixels exceed the limit of 1000 pixels",
+                   "chunk buffer");
+    wide.compression = 8;  // DWAA: 32 lines
+    EXPECT_EQ(check(single_part(wide, 1, false)), "");
 }
 
 TEST_F(ExrCheck, OffsetTableMustFit)
@@ -465,6 +473,13 @@ TEST_F(ExrCheck, VersionFieldAndTruncation)
     std::string flag = b;
     flag[6] = 0x20;
     expect_refused(flag, "unknown flags in the version field (0x200000)", "unknown flag");
+    // A single part whose type attribute contradicts the version field.
+    Header typed;
+    typed.extra = attr("type", "string", "tiledimage");
+    expect_refused(single_part(typed, 3), "type attribute 'tiledimage' disagrees with the version field (scanlineimage)",
+                   "type vs flag");
+    typed.extra = attr("type", "string", "scanlineimage");
+    EXPECT_EQ(check(single_part(typed, 3)), "");
     // A name longer than 255 characters.
     Header h;
     h.extra = attr(std::string(256, 'n'), "int", i32(1));
