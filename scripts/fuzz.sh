@@ -4,10 +4,12 @@
 # Builds with clang (-DSSDO_FUZZ=ON: ssdo instrumented with fuzzer + ASan + UBSan; OIIO /
 # OpenEXR are the uninstrumented Debian builds) into ${FUZZ_BUILD_DIR:-../build-fuzz},
 # generates a seed corpus (built-in scenes through the CLI, the Cycles fixture cropped
-# small, re-encoded with every EXR compression, tiled, half, multi-part), runs the
-# fuzzer, and prints how many executions ran clean. Findings land in
-# $FUZZ_BUILD_DIR/artifacts/; a finding worth keeping goes to tests/fuzz/regressions/
-# (replayed by ctest in a fuzz build). Exit status: 0 clean, 1 the fuzzer found something.
+# small, re-encoded with every EXR compression, tiled, half, multi-part, deep, MIP-mapped),
+# runs the fuzzer, and prints how many executions ran clean. Findings land in
+# $FUZZ_BUILD_DIR/artifacts/; a finding worth keeping goes to tests/fuzz/regressions/,
+# replayed here before every run (and by ctest in a fuzz build). The corpus stays in
+# $FUZZ_BUILD_DIR/corpus and grows from run to run. Long run: tests/fuzz/README.md.
+# Exit status: 0 clean, 1 the fuzzer found something (or a regression came back).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_TO_RUN=${1:-60}
@@ -62,7 +64,23 @@ if [ ! -s "$SEEDS/.done" ]; then
   oiiotool "$SEEDS/cornell.exr" "$SEEDS/pillars.exr" --siappend -o "$SEEDS/two_parts.exr"
   ls "$SEEDS" > "$SEEDS/.done"
 fi
+# Added later (made when missing): deep parts (scanline and tiled), a MIP-mapped tiled file.
+[ -s "$SEEDS/cornell_deep.exr" ] || oiiotool "$SEEDS/cornell.exr" --deepen -o "$SEEDS/cornell_deep.exr"
+[ -s "$SEEDS/pillars_deep_tiled.exr" ] || oiiotool "$SEEDS/pillars.exr" --deepen --tile 8 8 -o "$SEEDS/pillars_deep_tiled.exr"
+[ -s "$SEEDS/spheres_mip.exr" ] || oiiotool "$SEEDS/spheres.exr" -otex "$SEEDS/spheres_mip.exr"
 cp -n "$SEEDS"/*.exr "$CORPUS"/ 2>/dev/null || true
+
+# ---- regressions: every input the fuzzer once failed on must run clean ------------------
+REG=(tests/fuzz/regressions/*.exr)
+if [ -e "${REG[0]}" ]; then
+  if ! "$B/tests/fuzz/ssdo_fuzz_read" -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=20 "${REG[@]}" \
+      >"$B/regressions.log" 2>&1; then
+    tail -n 30 "$B/regressions.log" >&2
+    echo "fuzz: a regression input of tests/fuzz/regressions fails again; see $B/regressions.log" >&2
+    exit 1
+  fi
+  echo "fuzz: ${#REG[@]} regression inputs (tests/fuzz/regressions) ran clean"
+fi
 
 # ---- run --------------------------------------------------------------------------------
 LOG=$B/fuzz.log
