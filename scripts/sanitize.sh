@@ -2,8 +2,8 @@
 # Builds ssdo with AddressSanitizer + UndefinedBehaviorSanitizer (-DSSDO_SANITIZE=ON, our
 # targets only) into ${SANITIZE_BUILD_DIR:-../build-asan} and runs the ctest suite under it.
 #   scripts/sanitize.sh [extra ctest args]
-# Kept lean for CI (2 cores, the whole CI under ~25 min; this script takes ~10 min from
-# scratch): plugins and benchmarks are not built (-O1 -g1), and skipped are the tests that
+# Kept lean for CI (.ci/run, 2 cores, the whole CI under 30 min; from scratch this script
+# took 18 min wall, 11 min CPU, on a 2-core machine shared with other builds): plugins and benchmarks are not built (-O1 -g1), and skipped are the tests that
 # only re-check packaging (the consumer find_package test), depend on timing that a 3x
 # slowdown changes (the killed-run resume test), or are accuracy sweeps with many samples
 # over code the shorter tests already run under the sanitizers (the pillars peel
