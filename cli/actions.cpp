@@ -281,6 +281,8 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
         if (auto st = ssdo::reference_compute(result, frame, scene, env, s, ro, nthreads); !st)
             return failed(job.in, st);
         visibility = "reference: " + std::to_string(ro.samples) + " rays per pixel against " + opt.mesh;
+    } else if (settings.effects == 0) {
+        // Every requested effect is a known zero (plan.zero_effects): nothing to estimate.
     } else if (peel == "off") {
         if (auto st = ssdo::compute(result, frame, env, settings, nthreads, &counters); !st)
             return failed(job.in, st);
@@ -308,6 +310,8 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
             return failed(job.in, st);
         visibility = "peel " + peel + " (" + why + sources + ", " + std::to_string(occ.triangles()) + " triangles)";
     }
+    if (!opt.reference)  // the requested layers the plan knows to be zero, as zeros
+        ssdo::fill_planned_zeros(result, frame, plan, opt.settings);
     if (opt.verbosity >= 2)
         std::printf("%s: visibility: %s\n", job.in.c_str(), visibility.c_str());
     ssdo::WriteOptions wo = opt.write;

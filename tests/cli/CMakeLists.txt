@@ -11,7 +11,8 @@ set(SSDO_CLI_CASES
   inspect_cycles_fixture help_lists_camera_and_aov_options aov_and_camera_usage_errors_exit_2
   vray_and_depth_only_match_the_generic_ssao
   bad_files_fail_cleanly bad_frame_in_sequence_others_written
-  explain_without_output_computes_nothing explain_with_output_records_plan effects_ao_ignores_a_corrupt_light_part)
+  explain_without_output_computes_nothing explain_with_output_records_plan effects_ao_ignores_a_corrupt_light_part
+  black_environment_still_writes_the_layers)
 foreach(case ${SSDO_CLI_CASES})
   add_test(NAME cli.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.sh ${case} $<TARGET_FILE:ssdo_cli>)

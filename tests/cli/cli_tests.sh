@@ -584,6 +584,28 @@ assert "run indirect (" in a and "run beauty (" in a, a
 PYEOF
 }
 
+black_environment_still_writes_the_layers() {
+  # A frame whose environment is black: SSDO_direct is known to be zero and not estimated,
+  # but it is still written (as zeros), so every frame of a sequence has the same layers.
+  small_scene cornell 64x48
+  "$SSDO" "$T/aovs.exr" --env-color 0,0,0 -o "$T/black.exr" -q || fail "black environment run exit $?"
+  "$SSDO" "$T/aovs.exr" --env-color 0,0,0 --effects direct -o "$T/only.exr" -q || fail "--effects direct exit $?"
+  $PY - "$T" <<'PYEOF' || fail "zero layers check failed"
+import sys, OpenImageIO as oiio
+T = sys.argv[1]
+for n in ["black", "only"]:
+    b = oiio.ImageBuf(f"{T}/{n}.exr")
+    names = list(b.spec().channelnames)
+    assert "SSDO_direct.R" in names, (n, names)
+    i = names.index("SSDO_direct.R")
+    px = b.get_pixels(oiio.FLOAT)
+    assert float(abs(px[:, :, i:i + 3]).max()) == 0.0, n
+    plan = b.spec().get_string_attribute("ssdo/plan")
+    assert "written as zero" in plan, plan
+assert "SSDO_indirect.R" in list(oiio.ImageBuf(f"{T}/black.exr").spec().channelnames)
+PYEOF
+}
+
 effects_ao_ignores_a_corrupt_light_part() {
   small_scene cornell 64x48
   # Two parts: geometry (P, N, Z, A, camera) and lighting (albedo, direct: uncompressed,

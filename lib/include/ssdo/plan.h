@@ -28,6 +28,12 @@ struct PlanStep {
 /// The plan of one frame.
 struct Plan {
     unsigned effects = 0;               ///< Effect bits that will run (pass as Settings::effects)
+    /// Effect bits that were requested and whose answer is known to be zero without
+    /// estimating: a black constant environment's SSDO_direct, the bounce of a direct-light
+    /// AOV that is zero in the foreground. fill_planned_zeros() writes them as zero layers,
+    /// so every frame of a sequence has the layers that were asked for (a comp script that
+    /// shuffles SSDO_indirect must not break on the frame where the lights are off).
+    unsigned zero_effects = 0;
     bool beauty = false;                ///< SSDO_beauty will be composed
     bool constant_environment = false;  ///< direct = AO × L, no environment look-ups
     std::vector<PlanStep> steps;
@@ -52,7 +58,16 @@ unsigned plan_read_roles(const Settings& settings);
 std::string format_counters(const Counters& counters);
 
 /// Plans `frame` under `settings` and `env`. Fails only when nothing that was asked for
-/// can run (e.g. only `indirect` was requested and the frame has no direct-light AOV).
+/// can run or is known to be zero (e.g. only `indirect` was requested and the frame has no
+/// direct-light AOV).
 Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Settings& settings);
+
+/// Completes `dst` — compute()'s result for `plan.effects`, or an empty Result when
+/// `plan.effects` is 0 — with the layers of `plan.zero_effects`: zero SSDO_direct /
+/// SSDO_indirect, and SSDO_beauty when the frame has albedo and it was not composed
+/// because no light layer ran (then albedo × 0, plus the renderer's direct light when
+/// `settings.beauty_include_direct`). Layers already present are left untouched. The
+/// result equals what the full path computes (plan_test.cpp).
+void fill_planned_zeros(Result& dst, const Frame& frame, const Plan& plan, const Settings& settings);
 
 }  // namespace ssdo

@@ -47,7 +47,8 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
         float m[3];
         env.mean(m);
         if (m[0] <= 0 && m[1] <= 0 && m[2] <= 0 && p.constant_environment) {
-            p.steps.push_back({"direct", false, "the environment is black"});
+            p.zero_effects |= kEffectDirect;
+            p.steps.push_back({"direct", false, "the environment is black: written as zero, not estimated"});
         } else {
             p.effects |= kEffectDirect;
             p.steps.push_back({"direct", true, p.constant_environment
@@ -65,9 +66,11 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
             p.steps.push_back({"indirect", false, "the horizon estimators (gtao, bitmask) compute AO and direct only"});
         else if (frame.direct.empty())
             p.steps.push_back({"indirect", false, "no direct-light AOV to bounce"});
-        else if (!any_nonzero(frame, frame.direct))
-            p.steps.push_back({"indirect", false, "the direct-light AOV is zero in the foreground"});
-        else {
+        else if (!any_nonzero(frame, frame.direct)) {
+            p.zero_effects |= kEffectIndirect;
+            p.steps.push_back(
+                {"indirect", false, "the direct-light AOV is zero in the foreground: written as zero, not estimated"});
+        } else {
             p.effects |= kEffectIndirect;
             p.steps.push_back({"indirect", true, "one bounce from occluding pixels' direct radiance"});
         }
@@ -77,12 +80,15 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
 
     // Rule: the beauty needs albedo and some light to multiply it with.
     p.beauty = !frame.albedo.empty() && (p.effects & (kEffectDirect | kEffectIndirect));
+    // A beauty whose light layers are all known zeros is albedo × 0 (fill_planned_zeros).
+    const bool zero_light = (p.zero_effects & (kEffectDirect | kEffectIndirect)) != 0;
     p.steps.push_back({"beauty", p.beauty,
-                       p.beauty ? "albedo × (direct + indirect)"
-                       : !(p.effects & (kEffectDirect | kEffectIndirect)) ? "no light layer runs"
-                                                                          : "no albedo AOV"});
+                       p.beauty                                                        ? "albedo × (direct + indirect)"
+                       : !(p.effects & (kEffectDirect | kEffectIndirect)) && !zero_light ? "no light layer runs"
+                       : frame.albedo.empty()                                          ? "no albedo AOV"
+                                                  : "the light layers are zero: written as albedo × 0"});
 
-    if (!(p.effects & s.effects)) {
+    if (!(p.effects & s.effects) && !(p.zero_effects & s.effects)) {
         std::string why;
         for (const PlanStep& st : p.steps)
             if (st.effect != "beauty" && st.how != "not requested")
@@ -147,6 +153,35 @@ std::string Plan::to_string() const
        << estimated_env_lookups << " environment look-ups (at most: open tiles, where no occluder can lie within "
           "the radius, are not sampled)\n";
     return os.str();
+}
+
+void fill_planned_zeros(Result& r, const Frame& f, const Plan& p, const Settings& s)
+{
+    const size_t n = f.pixels();
+    r.width = f.width;
+    r.height = f.height;
+    const unsigned zero = p.zero_effects & s.effects;
+    if ((zero & kEffectDirect) && r.direct.empty())
+        r.direct.assign(3 * n, 0.0f);
+    if ((zero & kEffectIndirect) && r.indirect.empty())
+        r.indirect.assign(3 * n, 0.0f);
+    // compute() composes the beauty whenever a light layer runs; here only the case where
+    // none ran is left: albedo × (0 + 0), plus the renderer's direct light when asked —
+    // exactly what compute()'s compose step makes of zero light layers.
+    if (zero && r.beauty.empty() && !f.albedo.empty()) {
+        r.beauty.assign(3 * n, 0.0f);
+        for (size_t i = 0; i < n; ++i) {
+            if (!f.valid[i])
+                continue;
+            for (size_t c = 0; c < 3; ++c) {
+                const size_t k = 3 * i + c;
+                float v = f.albedo[k] * 0.0f;
+                if (s.beauty_include_direct && !f.direct.empty())
+                    v += f.direct[k];
+                r.beauty[k] = !(v >= 0.0f) ? 0.0f : v > 3.0e38f ? 3.0e38f : v;  // compute()'s clamp_finite
+            }
+        }
+    }
 }
 
 }  // namespace ssdo

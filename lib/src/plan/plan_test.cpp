@@ -110,12 +110,44 @@ TEST(Plan, ZeroDirectLightBounceShortcutEqualsFullPath)
     ASSERT_TRUE(compute(shortcut, f, Environment::constant(1, 1, 1), planned, 0, &c1));
     ASSERT_TRUE(compute(full, f, Environment::constant(1, 1, 1), Settings{}, 0, &c2));
     EXPECT_TRUE(shortcut.indirect.empty());
+    EXPECT_EQ(c1.samples, c2.samples) << "AO and direct still run";
     ASSERT_EQ(full.indirect.size(), 3 * f.pixels());
     for (float v : full.indirect)
         ASSERT_EQ(v, 0.0f);
+    // The layer was asked for: it is written as the zero it is, not left out.
+    EXPECT_EQ(plan.zero_effects, unsigned(kEffectIndirect));
+    fill_planned_zeros(shortcut, f, plan, Settings{});
+    EXPECT_EQ(shortcut.indirect, full.indirect);
     EXPECT_EQ(shortcut.ao, full.ao);
     EXPECT_EQ(shortcut.direct, full.direct);
     EXPECT_EQ(shortcut.beauty, full.beauty);
+}
+
+TEST(Plan, OnlyKnownZerosAreNotEstimated)
+{
+    // `--effects indirect` on a frame whose direct light is zero: nothing is estimated, and
+    // the layers are exactly what the full path computes (beauty with and without the
+    // renderer's direct light added).
+    Frame f = corner_frame(0.0f);
+    for (bool include_direct : {false, true}) {
+        Settings s;
+        s.effects = kEffectIndirect;
+        s.beauty_include_direct = include_direct;
+        Plan plan;
+        ASSERT_TRUE(make_plan(plan, f, Environment::constant(1, 1, 1), s));
+        EXPECT_EQ(plan.effects, 0u);
+        EXPECT_EQ(plan.zero_effects, unsigned(kEffectIndirect));
+        EXPECT_EQ(plan.estimated_samples, 0u);
+        Result shortcut, full;
+        fill_planned_zeros(shortcut, f, plan, s);
+        ASSERT_TRUE(compute(full, f, Environment::constant(1, 1, 1), s));
+        EXPECT_EQ(shortcut.width, full.width);
+        EXPECT_EQ(shortcut.height, full.height);
+        EXPECT_EQ(shortcut.indirect, full.indirect);
+        EXPECT_EQ(shortcut.beauty, full.beauty) << "include_direct " << include_direct;
+        EXPECT_TRUE(shortcut.ao.empty());
+        EXPECT_TRUE(shortcut.direct.empty());
+    }
 }
 
 TEST(Plan, BlackConstantEnvironmentSkipsDirect)
@@ -124,11 +156,15 @@ TEST(Plan, BlackConstantEnvironmentSkipsDirect)
     Plan plan;
     ASSERT_TRUE(make_plan(plan, f, Environment::constant(0, 0, 0), Settings{}));
     EXPECT_FALSE(plan.effects & kEffectDirect);
+    EXPECT_EQ(plan.zero_effects, unsigned(kEffectDirect));
+    // Only direct asked for: nothing to estimate, the layer is written as zeros.
     Settings only_direct;
     only_direct.effects = kEffectDirect;
-    Status st = make_plan(plan, f, Environment::constant(0, 0, 0), only_direct);
-    EXPECT_FALSE(st);
-    EXPECT_NE(st.message().find("direct: the environment is black"), std::string::npos) << st.message();
+    ASSERT_TRUE(make_plan(plan, f, Environment::constant(0, 0, 0), only_direct));
+    EXPECT_EQ(plan.effects, 0u);
+    Result zeros;
+    fill_planned_zeros(zeros, f, plan, only_direct);
+    EXPECT_EQ(zeros.direct, std::vector<float>(3 * f.pixels(), 0.0f));
     ASSERT_TRUE(make_plan(plan, f, Environment::constant(0, 0, 0), Settings{}));
     Settings planned;
     planned.effects = plan.effects;
@@ -137,6 +173,8 @@ TEST(Plan, BlackConstantEnvironmentSkipsDirect)
     ASSERT_TRUE(compute(full, f, Environment::constant(0, 0, 0), Settings{}));
     for (float v : full.direct)
         ASSERT_EQ(v, 0.0f);
+    fill_planned_zeros(shortcut, f, plan, Settings{});
+    EXPECT_EQ(shortcut.direct, full.direct);
     EXPECT_EQ(shortcut.ao, full.ao);
     EXPECT_EQ(shortcut.indirect, full.indirect);
     EXPECT_EQ(shortcut.beauty, full.beauty);  // albedo × (0 + indirect) = albedo × indirect
