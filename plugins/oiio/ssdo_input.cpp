@@ -360,14 +360,18 @@ private:
         }
         ssdo::Frame frame;
         ssdo::AovReport report;
-        if (ssdo::Status st = ssdo::read_frame(frame, recipe.source, run.read, &report); !st) {
+        ssdo::ReadOptions read = run.read;  // only the AOVs the requested effects use (plan.h)
+        read.roles_wanted = ssdo::plan_read_roles(run.settings);
+        if (ssdo::Status st = ssdo::read_frame(frame, recipe.source, read, &report); !st) {
             error = st.message();
             if (error.rfind(recipe.source, 0) != 0)
                 error = recipe.source + ": " + error;
             return false;
         }
         ssdo::Result result;
-        if (ssdo::Status st = ssdo::compute(result, frame, env, run.settings, std::max(0, nthreads)); !st) {
+        ssdo::Plan plan;
+        if (ssdo::Status st = ssdo::compute_planned(result, plan, frame, env, run.settings, std::max(0, nthreads));
+            !st) {
             error = recipe.source + ": " + st.message();
             return false;
         }

@@ -263,17 +263,23 @@ py::dict process_file(const std::string& in_path, const std::string& out_path, c
                 context = o.env_file;
                 return;
             }
-            if (st = ssdo::read_frame(frame, in_path, o.read, &report); !st) {
+            // As the CLI: only the AOVs the requested effects use are read, only the
+            // planned effects computed, known zeros written as zeros (plan.h).
+            ssdo::ReadOptions read = o.read;
+            read.roles_wanted = ssdo::plan_read_roles(o.settings);
+            if (st = ssdo::read_frame(frame, in_path, read, &report); !st) {
                 context = in_path;
                 return;
             }
             ssdo::Result result;
-            if (st = ssdo::compute(result, frame, env, o.settings, o.threads, &counters); !st) {
+            ssdo::Plan plan;
+            if (st = ssdo::compute_planned(result, plan, frame, env, o.settings, o.threads, &counters); !st) {
                 context = in_path;
                 return;
             }
             for (auto& kv : o.metadata(frame, report.preset))
                 wo.metadata.push_back(kv);
+            wo.metadata.push_back({"ssdo/plan", plan.summary() + "; " + ssdo::format_counters(counters)});
             if (st = ssdo::write_result(out_path, result, in_path, wo); !st)
                 context = out_path;
         }();

@@ -70,4 +70,12 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
 /// result equals what the full path computes (plan_test.cpp).
 void fill_planned_zeros(Result& dst, const Frame& frame, const Plan& plan, const Settings& settings);
 
+/// The planned run of one frame with depth-buffer visibility, as the CLI and the plugins
+/// do it: make_plan(), compute() of only the planned effects (none when every requested
+/// effect is a known zero), fill_planned_zeros(). Read the frame with
+/// `ReadOptions::roles_wanted = plan_read_roles(settings)` first so unneeded AOVs are
+/// never read. `plan` receives the plan (also on failure, as far as it got).
+Status compute_planned(Result& dst, Plan& plan, const Frame& frame, const Environment& env, const Settings& settings,
+                       int nthreads = 0, Counters* counters = nullptr);
+
 }  // namespace ssdo

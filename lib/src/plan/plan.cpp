@@ -184,4 +184,25 @@ void fill_planned_zeros(Result& r, const Frame& f, const Plan& p, const Settings
     }
 }
 
+Status compute_planned(Result& dst, Plan& plan, const Frame& frame, const Environment& env, const Settings& settings,
+                       int nthreads, Counters* counters)
+{
+    if (Status st = make_plan(plan, frame, env, settings); !st)
+        return st;
+    Result r;
+    if (counters) {
+        *counters = Counters{};
+        counters->pixels_total = frame.pixels();
+    }
+    if (plan.effects) {
+        Settings planned = settings;
+        planned.effects = plan.effects;
+        if (Status st = compute(r, frame, env, planned, nthreads, counters); !st)
+            return st;
+    }
+    fill_planned_zeros(r, frame, plan, settings);
+    dst = std::move(r);
+    return Status::OK();
+}
+
 }  // namespace ssdo

@@ -353,3 +353,23 @@ TEST(Plan, NoTileSkippingWhereTheShortcutWouldNotBeExact)
     expect_skip_equals_full(f, Environment::constant(1, 1, 1), big, c, "radius beyond the camera height");
     EXPECT_EQ(c.tiles_skipped, 0u);
 }
+
+TEST(Plan, ComputePlannedEqualsTheFullPath)
+{
+    // The plugins' one call: the same layers and bits as compute() with every requested
+    // effect, for a lit frame (all effects run) and a dark one (the bounce is a known zero).
+    for (float radiance : {1.0f, 0.0f}) {
+        Frame f = corner_frame(radiance);
+        Result planned, full;
+        Plan plan;
+        Counters c;
+        ASSERT_TRUE(compute_planned(planned, plan, f, Environment::constant(1, 1, 1), Settings{}, 0, &c));
+        ASSERT_TRUE(compute(full, f, Environment::constant(1, 1, 1), Settings{}));
+        EXPECT_EQ(plan.zero_effects, radiance > 0 ? 0u : unsigned(kEffectIndirect));
+        EXPECT_EQ(c.pixels_total, f.pixels());
+        EXPECT_EQ(planned.ao, full.ao);
+        EXPECT_EQ(planned.direct, full.direct);
+        EXPECT_EQ(planned.indirect, full.indirect);
+        EXPECT_EQ(planned.beauty, full.beauty);
+    }
+}
