@@ -499,6 +499,20 @@ int run_inspect(const Options& opt)
         for (auto v : frame.valid)
             fg += v ? 1 : 0;
         std::printf("foreground: %zu of %zu pixels\n", fg, frame.pixels());
+        // The surfaces behind the first one, as --peel layers would use them.
+        std::vector<ssdo::DepthLayer> layers;
+        std::string layers_report;
+        if (ssdo::Status ls = ssdo::read_depth_layers(layers, frame, in, opt.read, &layers_report); !ls) {
+            rc = fail(in, ls);
+            continue;
+        }
+        if (layers_report.empty())
+            layers_report = in + ": " + std::to_string(layers.size()) + " further depth layers";
+        // The report names the file first; inspect has already named it.
+        if (layers_report.rfind(in + ": ", 0) == 0)
+            layers_report = layers_report.substr(in.size() + 2);
+        std::printf("further depth layers (--peel layers): %s%s", layers_report.c_str(),
+                    layers_report.back() == '\n' ? "" : "\n");
     }
     return rc;
 }

@@ -203,6 +203,12 @@ inspect_cycles_fixture() {
   grep -q "^data window: 320x240 at (0, 0)" <<<"$out" || fail "no data window: $out"
   grep -q "^effects supported: ao, direct, indirect, beauty" <<<"$out" || fail "no effects: $out"
   grep -q "normal .*\[world; signed" <<<"$out" || fail "normal encoding not shown: $out"
+  grep -q "^further depth layers (--peel layers): 0 further depth layers" <<<"$out" || fail "no layers line: $out"
+  # A second depth AOV is listed as a further layer.
+  oiiotool "$(dirname "$0")/../data/spheres.exr" --dup --ch ViewLayer.Depth.Z --chnames Zback --mulc 1.5 \
+    --chappend -o "$T/zback.exr" || fail "oiiotool failed"
+  out=$("$SSDO" inspect "$T/zback.exr") || fail "inspect zback exit $?: $out"
+  grep -q "layer 2: 'Zback'" <<<"$out" || fail "Zback not listed as a further layer: $out"
 }
 
 help_lists_camera_and_aov_options() {
