@@ -5,7 +5,9 @@
 // compute() for AO alone, AO + direct and all three effects (constant environment, and
 // a lat-long map with --env), and write_result() (pass-through of every input channel).
 // Each is the median of --runs runs (default 3), as wall time and as process CPU time
-// (all threads: what other processes' load on a shared machine does not inflate).
+// (all threads: what other processes' load on a shared machine does not inflate), and
+// the process's peak resident set after the phase (VmHWM: it only grows, so a phase that
+// raises it is where the peak is).
 // Used by tests/bench/end_to_end.sh; prints one "key value" line per measurement.
 #include <ssdo/ssdo.h>
 
@@ -53,9 +55,24 @@ Timing measure(int runs, const std::function<bool()>& fn)
     return Timing{wall[wall.size() / 2], cpu[cpu.size() / 2]};
 }
 
+// The process's peak resident set so far (VmHWM), MiB; 0 where /proc is not there.
+double peak_rss_mib()
+{
+    std::FILE* f = std::fopen("/proc/self/status", "r");
+    if (!f)
+        return 0;
+    char line[256];
+    double kib = 0;
+    while (std::fgets(line, sizeof line, f))
+        if (std::strncmp(line, "VmHWM:", 6) == 0)
+            kib = std::atof(line + 6);
+    std::fclose(f);
+    return kib / 1024.0;
+}
+
 void print(const char* key, const Timing& t)
 {
-    std::printf("%-28s wall_s %.4f cpu_s %.4f\n", key, t.wall_s, t.cpu_s);
+    std::printf("%-28s wall_s %.4f cpu_s %.4f peak_rss_mib %.0f\n", key, t.wall_s, t.cpu_s, peak_rss_mib());
 }
 
 int usage()
