@@ -225,7 +225,8 @@ public:
                 // An empty header (one NUL byte) ends the list.
                 unsigned char c = 0;
                 if (!in_.byte(c))
-                    return fail(truncated("after the header of part " + num(std::int64_t(parts.size()) - 1)));
+                    return fail(truncated(parts.empty() ? std::string("before the first header")
+                                                        : "after the header of part " + num(std::int64_t(parts.size()) - 1)));
                 if (c == 0)
                     break;
                 pending_ = c;

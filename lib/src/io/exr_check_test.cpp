@@ -459,6 +459,7 @@ TEST_F(ExrCheck, MultiPartHeadersAndChunkCounts)
                    "part 1 ('b'): chunkCount 1073741824 disagrees with the 5 chunks", "chunkCount lies");
     expect_refused(head + part(4, 3, "a", 3) + part(2, 5, "b", 5), "the file ends inside its headers", "no end");
     expect_refused(head + std::string(1, '\0'), "a multi-part file with no parts", "no parts");
+    expect_refused(head, "the file ends inside its headers (before the first header", "only the version");
     Header untyped;
     expect_refused(head + untyped.bytes() + std::string(1, '\0') + std::string(24, '\0'), "no type attribute",
                    "untyped");
