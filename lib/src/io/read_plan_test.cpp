@@ -52,8 +52,9 @@ size_t split_into_parts(const std::string& in_path, const std::string& out_path)
     EXPECT_TRUE(out && out->open(out_path, int(specs.size()), specs.data()));
     const size_t n = size_t(spec.width) * size_t(spec.height);
     for (size_t g = 0; g < groups.size(); ++g) {
-        if (g > 0)
+        if (g > 0) {
             EXPECT_TRUE(out->open(out_path, specs[g], OIIO::ImageOutput::AppendSubimage));
+        }
         std::vector<float> buf(n * groups[g].size());
         for (size_t c = 0; c < groups[g].size(); ++c) {
             const int src = spec.channelindex(groups[g][c]);
