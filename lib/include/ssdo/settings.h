@@ -35,7 +35,9 @@ struct Settings {
     /// Range [1, 4096]. Default 64.
     int samples = 64;
     /// Interleaving block size M: neighbouring M×M pixels use different direction
-    /// sets, the geometry-aware blur merges them. 1 disables. Range [1, 8]. Default 2.
+    /// sets, the geometry-aware blur merges them. 1 disables. Range [1, 8]. Default 2
+    /// (README "Accuracy and speed": the accuracy-vs-time rule accepts it; 4 is 1.85×
+    /// cheaper but smears contact shadows and is 10 % further from Cycles' AO).
     int interleave = 2;
     /// Steps K along each sample direction ("samples on a line"): the sample segment
     /// is tested at K points so occluders a single point test misses are found.

@@ -2,6 +2,7 @@
 #include <ssdo/env.h>
 
 #include "env/fast_atan2.h"
+#include "io/exr_check.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imageio.h>
@@ -142,6 +143,10 @@ Status Environment::load(const std::string& path, Up up, float rotate_degrees, E
                          const ColorPipeline* color, const std::string& colorspace, const std::string& working_space)
 {
     try {
+        // An environment EXR is checked like an AOV file before OpenEXR believes its header
+        // (io/exr_check.h): a lying attribute or window must not allocate gigabytes.
+        if (Status st = io::check_exr_headers(path, ReadOptions{}); !st)
+            return Status::Error("environment map " + st.message());
         auto in = OIIO::ImageInput::open(path);
         if (!in)
             return Status::Error(path + ": cannot open environment map: " + OIIO::geterror());

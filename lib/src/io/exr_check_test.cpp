@@ -3,9 +3,12 @@
 // headers that lie are refused with "PATH: what is wrong" — each refusal made here byte by
 // byte from a minimal valid header.
 
+#include <ssdo/env.h>
 #include <ssdo/io.h>
+#include <ssdo/peel.h>
 
 #include "io/exr_check.h"
+#include "analytic_scene.h"
 #include "test_util.h"
 
 #include <OpenImageIO/deepdata.h>
@@ -516,6 +519,15 @@ TEST_F(ExrCheck, FuzzRegressionsAreRefused)
         ssdo::Frame f;
         const ssdo::Status r = ssdo::read_frame(f, path, ro);
         EXPECT_EQ(r.message(), s.message());
+        // The other readers of EXR files check first too: an environment map (--env) and
+        // a separate file of further depth layers.
+        ssdo::Environment env;
+        const ssdo::Status e = ssdo::Environment::load(path, ssdo::Environment::Up::Y, 0.0f, env);
+        EXPECT_EQ(e.message(), "environment map " + s.message());
+        ssdo::Frame small = ssdo_test::analytic_frame(8, 6, 60, {ssdo_test::Plane{{0, 1, 0}, -2.0}});
+        std::vector<ssdo::DepthLayer> layers;
+        const ssdo::Status l = ssdo::read_depth_layers(layers, small, path, ro);
+        EXPECT_EQ(l.message(), s.message());
     }
 }
 

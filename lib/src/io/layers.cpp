@@ -13,6 +13,7 @@
 #include <ssdo/peel.h>
 
 #include "io/aov.h"
+#include "io/exr_check.h"
 
 #include <OpenImageIO/deepdata.h>
 #include <OpenImageIO/imageio.h>
@@ -591,6 +592,9 @@ Status read_layers_impl(std::vector<DepthLayer>& dst, const Frame& frame, const 
     Context c;
     c.frame = &frame;
     c.path = path;
+    // read_frame() checked its own file; `path` may be another (a separate deep file).
+    if (Status s = io::check_exr_headers(path, opt); !s)
+        return s;
     c.in = OIIO::ImageInput::open(path);
     if (!c.in)
         return Status::Error(path + ": cannot open: " + oiio_error(nullptr));
