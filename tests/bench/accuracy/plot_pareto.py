@@ -16,7 +16,9 @@ GTAO, Bitmask) whose mean time per frame is at most the budget, take the best (l
 mean SSAO RMSE E*, then the cheapest setting whose SSAO RMSE is at most (1 + tolerance)·E*.
 The same rule is applied within SSDO alone with every layer at once (SSAO, SSDO_direct and
 SSDO_indirect each within (1 + tolerance) of the best of that layer under the budget),
-since the default estimator has to produce all three.
+since the default estimator has to produce all three — and with the SSAO RMSE against
+Cycles' AO pass on the fixture as a fourth column, since users judge the result next to a
+real renderer's pass (DEFAULT_LAYERS).
 """
 import argparse
 import csv
@@ -42,6 +44,9 @@ STYLE = {
     "Embree": dict(marker="*", color="#d62728", label="Embree brute force, 1-256 spp"),
 }
 LAYERS = ("ao", "direct", "indirect")
+# The columns the default must be within tolerance of the best in: every layer against the
+# Embree reference, and SSAO against Cycles' AO pass on the fixture ("fx_ao").
+DEFAULT_LAYERS = LAYERS + ("fx_ao",)
 
 
 def num(v):
@@ -125,9 +130,9 @@ def choose(cands, budget_ms, tol, layers, clock="time_ms"):
         return None, {}
     best = {}
     for layer in layers:
-        vals = [c[f"{layer}_rmse"] for c in under if not math.isnan(c[f"{layer}_rmse"])]
+        vals = [c[f"{layer}_rmse"] for c in under if not math.isnan(c.get(f"{layer}_rmse", math.nan))]
         best[layer] = min(vals) if vals else math.nan
-    ok = [c for c in under if all(c[f"{l}_rmse"] <= (1 + tol) * best[l] for l in layers)]
+    ok = [c for c in under if all(c.get(f"{l}_rmse", math.nan) <= (1 + tol) * best[l] for l in layers)]
     return (min(ok, key=lambda c: c[clock]) if ok else None), best
 
 
@@ -176,13 +181,13 @@ def main():
     front = pareto(scene_pts, "time_ms", "ao_rmse")
     front_screen = pareto(screen, "time_ms", "ao_rmse")
     chosen_ao, best_ao = choose(screen, args.budget_ms, args.tolerance, ("ao",))
-    chosen_all, best_all = choose(ssdo, args.budget_ms, args.tolerance, LAYERS)
+    chosen_all, best_all = choose(ssdo, args.budget_ms, args.tolerance, DEFAULT_LAYERS)
     # The same rules on CPU time (all threads of the process), which other processes' load
     # does not inflate: a budget of budget_ms per core.
     ncores = int(machine.get("nproc", "2") or 2)
     cpu_budget = args.budget_ms * ncores
     chosen_ao_cpu, _ = choose(screen, cpu_budget, args.tolerance, ("ao",), "cpu_ms")
-    chosen_all_cpu, _ = choose(ssdo, cpu_budget, args.tolerance, LAYERS, "cpu_ms")
+    chosen_all_cpu, _ = choose(ssdo, cpu_budget, args.tolerance, DEFAULT_LAYERS, "cpu_ms")
     default_key = ("SSDO", 64, 2, 4, 1)
     default = next((a for a in scene_pts if a["key"] == default_key), None)
 
@@ -313,12 +318,13 @@ def main():
                  f"{chosen_ao['label']}** (`{settings_text(chosen_ao)}`): {fmt(chosen_ao['time_ms'], 1)} ms, SSAO RMSE "
                  f"{fmt(chosen_ao['ao_rmse'])}, Cycles AO RMSE {fmt(chosen_ao.get('fx_ao_rmse'))}.")
     if chosen_all:
-        L.append(f"- All three layers, SSDO: best within {args.budget_ms:.0f} ms SSAO {fmt(best_all['ao'])}, direct "
-                 f"{fmt(best_all['direct'])}, indirect {fmt(best_all['indirect'])}; the cheapest SSDO setting within "
-                 f"{tol} % of each is **{chosen_all['label']}** (`{settings_text(chosen_all)}`): "
-                 f"{fmt(chosen_all['time_ms'], 1)} ms, RMSE {fmt(chosen_all['ao_rmse'])} / "
-                 f"{fmt(chosen_all['direct_rmse'])} / {fmt(chosen_all['indirect_rmse'])}.")
-    for name, c in (("SSAO", chosen_ao_cpu), ("all layers, SSDO", chosen_all_cpu)):
+        L.append(f"- All three layers and Cycles' AO, SSDO: best within {args.budget_ms:.0f} ms SSAO "
+                 f"{fmt(best_all['ao'])}, direct {fmt(best_all['direct'])}, indirect {fmt(best_all['indirect'])}, "
+                 f"Cycles AO {fmt(best_all.get('fx_ao'))}; the cheapest SSDO setting within {tol} % of each is "
+                 f"**{chosen_all['label']}** (`{settings_text(chosen_all)}`): {fmt(chosen_all['time_ms'], 1)} ms, RMSE "
+                 f"{fmt(chosen_all['ao_rmse'])} / {fmt(chosen_all['direct_rmse'])} / "
+                 f"{fmt(chosen_all['indirect_rmse'])} / {fmt(chosen_all.get('fx_ao_rmse'))}.")
+    for name, c in (("SSAO", chosen_ao_cpu), ("all layers and Cycles' AO, SSDO", chosen_all_cpu)):
         if c:
             L.append(f"- The same rule ({name}) on CPU time, {cpu_budget:.0f} core-ms per frame (other processes' "
                      f"load does not inflate it): **{c['family']} {c['label']}**, {fmt(c['cpu_ms'], 1)} core-ms, "
