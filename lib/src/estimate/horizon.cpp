@@ -18,6 +18,7 @@
 // Equation numbers are those of the ATVI-TR-16-01 technical report as we read it: eq. 2–3
 // the slice form, eq. 4 the horizon search, eq. 5 the clamp to the normal hemisphere,
 // eq. 7 the inner integral, eq. 10 the multibounce fit (compute.h).
+#include "core/guarded.h"
 #include "estimate/horizon.h"
 
 #include "core/parallel.h"
@@ -547,13 +548,8 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
 Status compute_horizon(Result& dst, const Frame& frame, const Environment& env, const Settings& settings,
                        int nthreads, Counters* counters)
 {
-    try {
-        return compute_horizon_impl(dst, frame, env, settings, nthreads, counters);
-    } catch (const std::bad_alloc&) {
-        return Status::Error("out of memory while estimating");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("estimation failed: ") + e.what());
-    }
+    return detail::guarded("", "estimating",
+                           [&] { return compute_horizon_impl(dst, frame, env, settings, nthreads, counters); });
 }
 
 }  // namespace ssdo

@@ -5,6 +5,7 @@
 #include <ssdo/compute.h>
 #include <ssdo/peel.h>
 
+#include "core/guarded.h"
 #include "core/parallel.h"
 #include "env/env_table.h"
 #include "estimate/horizon.h"
@@ -566,13 +567,8 @@ Status compute(Result& dst, const Frame& frame, const Environment& env, const Se
     // The horizon-based alternatives (GTAO, visibility bitmask) have their own loop.
     if (settings.estimator != Settings::Estimator::SSDO)
         return compute_horizon(dst, frame, env, settings, nthreads, counters);
-    try {
-        return compute_impl(dst, frame, env, settings, nthreads, counters, nullptr);
-    } catch (const std::bad_alloc&) {
-        return Status::Error("out of memory while estimating");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("estimation failed: ") + e.what());
-    }
+    return detail::guarded("", "estimating",
+                           [&] { return compute_impl(dst, frame, env, settings, nthreads, counters, nullptr); });
 }
 
 Status compute(Result& dst, const Frame& frame, const Environment& env, const Settings& settings,
@@ -581,13 +577,8 @@ Status compute(Result& dst, const Frame& frame, const Environment& env, const Se
     if (settings.estimator != Settings::Estimator::SSDO)  // the rays replace SSDO's per-sample depth test only
         return Status::Error(std::string("the depth-peel correction (Occluders) works with the SSDO estimator only, not ") +
                              (settings.estimator == Settings::Estimator::GTAO ? "GTAO" : "the visibility bitmask"));
-    try {
-        return compute_impl(dst, frame, env, settings, nthreads, counters, &occluders);
-    } catch (const std::bad_alloc&) {
-        return Status::Error("out of memory while estimating");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("estimation failed: ") + e.what());
-    }
+    return detail::guarded("", "estimating",
+                           [&] { return compute_impl(dst, frame, env, settings, nthreads, counters, &occluders); });
 }
 
 }  // namespace ssdo

@@ -12,6 +12,7 @@
 #include <ssdo/io.h>
 #include <ssdo/peel.h>
 
+#include "core/guarded.h"
 #include "io/aov.h"
 #include "io/exr_check.h"
 
@@ -739,16 +740,8 @@ Status read_depth_layers(std::vector<DepthLayer>& dst, const Frame& frame, const
                          const ReadOptions& options, std::string* report)
 {
     std::string rep;
-    Status s;
-    try {
-        s = read_layers_impl(dst, frame, path, options, rep);
-    } catch (const std::bad_alloc&) {
-        s = Status::Error(path + ": out of memory while reading depth layers");
-    } catch (const std::exception& e) {
-        s = Status::Error(path + ": depth layers: " + e.what());
-    } catch (...) {
-        s = Status::Error(path + ": unknown error while reading depth layers");
-    }
+    Status s = detail::guarded(path, "reading depth layers",
+                               [&] { return read_layers_impl(dst, frame, path, options, rep); });
     if (report)
         *report = std::move(rep);
     return s;

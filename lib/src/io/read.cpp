@@ -10,6 +10,7 @@
 
 #include <ssdo/io.h>
 
+#include "core/guarded.h"
 #include "io/aov.h"
 #include "io/camera_fit.h"
 #include "io/exr_check.h"
@@ -1066,16 +1067,7 @@ Status read_frame(Frame& frame, const std::string& path, const ReadOptions& opti
     // OIIO and the standard library may throw (bad_alloc on a huge but allowed window,
     // Imath exceptions inside plugins); nothing crosses the public boundary.
     AovReport rep;
-    Status s;
-    try {
-        s = read_impl(frame, path, options, rep);
-    } catch (const std::bad_alloc&) {
-        s = Status::Error(path + ": out of memory while reading");
-    } catch (const std::exception& e) {
-        s = Status::Error(path + ": " + e.what());
-    } catch (...) {
-        s = Status::Error(path + ": unknown error while reading");
-    }
+    Status s = detail::guarded(path, "reading", [&] { return read_impl(frame, path, options, rep); });
     if (report)
         *report = std::move(rep);
     return s;

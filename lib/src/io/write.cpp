@@ -8,6 +8,8 @@
 #include <ssdo/io.h>
 #include <ssdo/version.h>
 
+#include "core/guarded.h"
+
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -390,38 +392,25 @@ Status write_bytes_impl(const std::string& path, const std::string& bytes)
     return tmp.commit(path);
 }
 
-template <class F>
-Status guarded(const std::string& path, F&& f)
-{
-    try {
-        return f();
-    } catch (const std::bad_alloc&) {
-        return Status::Error(path + ": out of memory while writing");
-    } catch (const std::exception& e) {
-        return Status::Error(path + ": " + e.what());
-    } catch (...) {
-        return Status::Error(path + ": unknown error while writing");
-    }
-}
-
 }  // namespace
 
 Status write_result(const std::string& output_path, const Result& result, const std::string& input_path,
                     const WriteOptions& options)
 {
-    return guarded(output_path, [&] { return write_result_impl(output_path, result, input_path, options); });
+    return detail::guarded(output_path, "writing",
+                           [&] { return write_result_impl(output_path, result, input_path, options); });
 }
 
 Status write_preview(const std::string& png_path, const Result& result, const std::string& layer, float exposure,
                      const ColorPipeline* color, const std::string& working_space)
 {
-    return guarded(png_path,
-                   [&] { return write_preview_impl(png_path, result, layer, exposure, color, working_space); });
+    return detail::guarded(png_path, "writing",
+                           [&] { return write_preview_impl(png_path, result, layer, exposure, color, working_space); });
 }
 
 Status write_file_atomically(const std::string& path, const std::string& bytes)
 {
-    return guarded(path, [&] { return write_bytes_impl(path, bytes); });
+    return detail::guarded(path, "writing", [&] { return write_bytes_impl(path, bytes); });
 }
 
 }  // namespace ssdo

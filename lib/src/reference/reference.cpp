@@ -4,6 +4,7 @@
 #include <ssdo/compute.h>
 #include <ssdo/reference.h>
 
+#include "core/guarded.h"
 #include "core/parallel.h"
 #include "estimate/sampling.h"
 #include "scene/ray_mesh.h"
@@ -246,15 +247,8 @@ Status reference_impl(Result& dst, const Frame& frame, const Scene& scene, const
 Status reference_compute(Result& dst, const Frame& frame, const Scene& scene, const Environment& env,
                          const Settings& settings, const ReferenceOptions& opt, int nthreads)
 {
-    try {
-        return reference_impl(dst, frame, scene, env, settings, opt, nthreads);
-    } catch (const std::bad_alloc&) {
-        return Status::Error("reference: out of memory");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("reference: ") + e.what());
-    } catch (...) {
-        return Status::Error("reference: failed");
-    }
+    return detail::guarded("reference", "ray tracing",
+                           [&] { return reference_impl(dst, frame, scene, env, settings, opt, nthreads); });
 }
 
 }  // namespace ssdo

@@ -3,6 +3,7 @@
 // render into a camera-space Frame.
 #include <ssdo/scene.h>
 
+#include "core/guarded.h"
 #include "core/parallel.h"
 #include "scene/ray_mesh.h"
 #include "scene/scene_internal.h"
@@ -222,15 +223,8 @@ Status check_render(const SceneRender& render, const Scene& scene)
 
 Status render_scene(SceneRender& dst, const Scene& scene, int nthreads)
 {
-    try {
-        return render_impl(dst, scene, nthreads);
-    } catch (const std::bad_alloc&) {
-        return Status::Error("scene '" + scene.name + "': out of memory while rendering");
-    } catch (const std::exception& e) {
-        return Status::Error("scene '" + scene.name + "': rendering failed: " + e.what());
-    } catch (...) {
-        return Status::Error("scene '" + scene.name + "': rendering failed");
-    }
+    return detail::guarded("scene '" + scene.name + "'", "rendering",
+                           [&] { return render_impl(dst, scene, nthreads); });
 }
 
 Status scene_frame(Frame& dst, const SceneRender& render, const Scene& scene)

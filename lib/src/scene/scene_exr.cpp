@@ -4,6 +4,7 @@
 #include <ssdo/io.h>
 #include <ssdo/scene.h>
 
+#include "core/guarded.h"
 #include "scene/ray_mesh.h"
 #include "scene/scene_internal.h"
 
@@ -158,24 +159,12 @@ Status write_obj_impl(const std::string& path, const Mesh& mesh)
 
 Status write_scene_exr(const std::string& path, const SceneRender& render, const Scene& scene)
 {
-    try {
-        return write_exr_impl(path, render, scene);
-    } catch (const std::bad_alloc&) {
-        return Status::Error(path + ": out of memory while writing");
-    } catch (const std::exception& e) {
-        return Status::Error(path + ": " + e.what());
-    }
+    return detail::guarded(path, "writing", [&] { return write_exr_impl(path, render, scene); });
 }
 
 Status write_obj(const std::string& path, const Mesh& mesh)
 {
-    try {
-        return write_obj_impl(path, mesh);
-    } catch (const std::bad_alloc&) {
-        return Status::Error(path + ": out of memory while writing");
-    } catch (const std::exception& e) {
-        return Status::Error(path + ": " + e.what());
-    }
+    return detail::guarded(path, "writing", [&] { return write_obj_impl(path, mesh); });
 }
 
 }  // namespace ssdo
