@@ -250,6 +250,14 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     std::string visibility = peel == "off" && opt.peel == "auto"
                                  ? "depth buffer (auto: no --mesh, no further depth layer in the file, no --view)"
                                  : "depth buffer";
+    // The plan's ao step names the visibility test: make_plan assumes the depth buffer;
+    // say what this run uses instead (the same text goes into ssdo/plan).
+    for (ssdo::PlanStep& step : plan.steps)
+        if (step.effect == "ao" && step.run && (opt.reference || peel != "off"))
+            step.how = opt.reference ? "reference: " + std::to_string(opt.reference_samples) +
+                                           " rays per pixel against " + opt.mesh
+                                     : "ray-cast visibility (peel " + peel + "), " +
+                                           std::to_string(settings.samples_per_pixel()) + " directions per pixel";
     if (opt.explain) {
         const std::string vis =
             opt.reference ? "reference: " + std::to_string(opt.reference_samples) + " rays per pixel against " + opt.mesh

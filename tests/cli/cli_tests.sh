@@ -451,6 +451,11 @@ peel_and_reference_from_the_cli() {
   "$SSDO" "$T/p.exr" -o "$T/off.exr" --peel off --effects ao -q || fail plain
   "$SSDO" "$T/p.exr" -o "$T/mesh.exr" --peel mesh --mesh "$T/p.obj" --effects ao -q || fail "peel mesh"
   "$SSDO" "$T/p.exr" -o "$T/x.exr" --reference -q 2>/dev/null; [ $? -eq 2 ] || fail "--reference without --mesh must be a usage error"
+  # The plan names the visibility test each run used.
+  out=$("$SSDO" "$T/p.exr" --explain --peel mesh --mesh "$T/p.obj" --effects ao) || fail "--explain --peel mesh"
+  grep -q "run  ao: ray-cast visibility (peel mesh)" <<<"$out" || fail "--explain ao line does not say peel mesh: $out"
+  out=$("$SSDO" "$T/p.exr" --explain --effects ao) || fail "--explain plain"
+  grep -q "run  ao: depth-buffer visibility" <<<"$out" || fail "--explain ao line does not say depth buffer: $out"
   $PY - "$T/ref.exr" "$T/off.exr" "$T/mesh.exr" <<'PYEOF' || fail "peel mesh is not closer to the reference than plain SSAO"
 import sys, OpenImageIO as oiio, numpy as np
 def ao(p):
