@@ -81,6 +81,20 @@ void expect_error(const std::string& path, const std::vector<std::string>& any_o
     EXPECT_TRUE(named) << label << ": error does not name the problem: " << s.message();
 }
 
+// Reads `path` (a file of `file_bytes` bytes) in a child process: it must end normally
+// with an error naming the file, and — outside AddressSanitizer, whose shadow memory
+// inflates RSS — refusing it must not cost more resident memory than a valid small file.
+void expect_refused_lean(const std::string& path, size_t file_bytes)
+{
+    const hard::ChildRead c = hard::read_in_child(path);
+    ASSERT_TRUE(c.exited) << "the child died (signal " << c.signal << "): " << c.output;
+    EXPECT_EQ(c.output.rfind("ERROR " + path + ": ", 0), 0u) << c.output;
+    if (!hard::under_asan()) {
+        EXPECT_LT(c.peak_rss_kb, 400 * 1024) << "a " << file_bytes << "-byte file took " << c.peak_rss_kb / 1024
+                                             << " MB to refuse: " << c.output;
+    }
+}
+
 // ---- truncation -------------------------------------------------------------------------
 
 // 20+ cut points across a real file: in the magic, the header, the offset table, every
@@ -221,8 +235,9 @@ TEST(HardBadFiles, DataWindowClaims1e6x1e6)
     ASSERT_TRUE(c.exited) << "the child died (signal " << c.signal << "): " << c.output;
     EXPECT_EQ(c.output.rfind("ERROR", 0), 0u) << c.output;
     EXPECT_EQ(c.output.find("out of memory"), std::string::npos) << c.output;
-    if (!hard::under_asan())
+    if (!hard::under_asan()) {
         EXPECT_LT(c.peak_rss_kb, 400 * 1024) << "reading a lying 500-byte header took " << c.peak_rss_kb / 1024 << " MB";
+    }
 }
 
 // A 500 KB header (zip, 62 500 chunks in its offset table) that OpenEXR opens without
@@ -245,8 +260,9 @@ TEST(HardBadFiles, ConsistentHeaderOverTheLimitNamesIt)
     const hard::ChildRead c = hard::read_in_child(path);
     ASSERT_TRUE(c.exited) << "the child died (signal " << c.signal << "): " << c.output;
     EXPECT_NE(c.output.find("limit"), std::string::npos) << c.output;
-    if (!hard::under_asan())
+    if (!hard::under_asan()) {
         EXPECT_LT(c.peak_rss_kb, 400 * 1024) << "refusing a 1e12-pixel header took " << c.peak_rss_kb / 1024 << " MB";
+    }
     if (!hard::under_asan()) {
         const hard::ChildRead l = hard::read_in_child(path, 2048);
         ASSERT_TRUE(l.exited) << "under RLIMIT_AS the child died (signal " << l.signal << "): " << l.output;
@@ -275,12 +291,7 @@ TEST(HardBadFiles, HugeStringAttributeTinyFile)
     const std::string path = dir.file("lie.exr");
     hard::write_bytes(path, b);
     expect_error(path, {}, "string attribute of 1.75 GB");
-    const hard::ChildRead c = hard::read_in_child(path);
-    ASSERT_TRUE(c.exited) << "the child died (signal " << c.signal << "): " << c.output;
-    EXPECT_EQ(c.output.rfind("ERROR " + path + ": ", 0), 0u) << c.output;
-    if (!hard::under_asan())
-        EXPECT_LT(c.peak_rss_kb, 400 * 1024) << "a " << b.size() << "-byte file took " << c.peak_rss_kb / 1024
-                                             << " MB to refuse: " << c.output;
+    expect_refused_lean(path, b.size());
 }
 
 // A channel list that ends early (an empty name where the second channel was), with an
@@ -308,12 +319,7 @@ TEST(HardBadFiles, ChannelListEndsEarlyHidingAnAttribute)
     const std::string path = dir.file("hidden.exr");
     hard::write_bytes(path, b);
     expect_error(path, {}, "channel list ending early");
-    const hard::ChildRead c = hard::read_in_child(path);
-    ASSERT_TRUE(c.exited) << "the child died (signal " << c.signal << "): " << c.output;
-    EXPECT_EQ(c.output.rfind("ERROR " + path + ": ", 0), 0u) << c.output;
-    if (!hard::under_asan())
-        EXPECT_LT(c.peak_rss_kb, 400 * 1024) << "a " << b.size() << "-byte file took " << c.peak_rss_kb / 1024
-                                             << " MB to refuse: " << c.output;
+    expect_refused_lean(path, b.size());
 }
 
 // Windows that overflow int arithmetic, are inverted, or are huge in one direction only,
