@@ -163,8 +163,15 @@ const std::vector<OptionDef>& table()
              o.write.half = v == "half";
              return std::string();
          }},
-        {"--compression", "NAME", "zip", "EXR compression (none, zip, zips, piz, dwaa, ...)",
+        {"--compression", "NAME", "zip", "EXR compression of the new layers (none, zip, zips, piz, dwaa, ...)",
          [](Options& o, const std::string& v) { o.write.compression = v; return std::string(); }},
+        {"--single-part", "", "off",
+         "one output part: the input's first part re-encoded with the result (default: part 'ssdo' with the "
+         "result, then the input's parts copied unchanged)",
+         [](Options& o, const std::string&) {
+             o.write.layout = ssdo::WriteOptions::Layout::SinglePart;
+             return std::string();
+         }},
         {"--no-clobber", "", "off", "do not overwrite an existing output",
          [](Options& o, const std::string&) { o.no_clobber = true; return std::string(); }},
         {"--frames", "LIST", "", "frames of a sequence pattern (shot.#.exr, %04d, @): 1-100x2,120",

@@ -15,7 +15,7 @@ target_include_directories(ssdo
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ssdo
-  PRIVATE $<BUILD_INTERFACE:ssdo_flags> OpenImageIO::OpenImageIO OpenColorIO::OpenColorIO glm::glm
+  PRIVATE $<BUILD_INTERFACE:ssdo_flags> OpenImageIO::OpenImageIO OpenEXR::OpenEXR OpenColorIO::OpenColorIO glm::glm
           Threads::Threads)
 if(SSDO_WITH_EMBREE)
   target_link_libraries(ssdo PRIVATE embree)

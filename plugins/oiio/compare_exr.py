@@ -16,17 +16,27 @@ import OpenImageIO as oiio
 
 
 def load(path):
+    """The first subimage's spec, and the channels of every flat subimage by name (the CLI
+    writes the result in part 0 and the input's parts after it)."""
     inp = oiio.ImageInput.open(path)
     if inp is None:
         sys.exit(f"compare_exr: cannot open {path}: {oiio.geterror()}")
-    spec = inp.spec()
-    pixels = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
-    err = inp.geterror()
+    spec0 = inp.spec()
+    channels = {}
+    si = 0
+    while inp.seek_subimage(si, 0):
+        spec = inp.spec()
+        if not spec.deep:
+            pixels = inp.read_image(si, 0, 0, spec.nchannels, oiio.FLOAT)
+            err = inp.geterror()
+            if pixels is None or err:
+                sys.exit(f"compare_exr: cannot read {path} subimage {si}: {err}")
+            pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+            for c, name in enumerate(spec.channelnames):
+                channels.setdefault(name, pixels[:, :, c])
+        si += 1
     inp.close()
-    if pixels is None or err:
-        sys.exit(f"compare_exr: cannot read {path}: {err}")
-    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
-    return spec, {name: pixels[:, :, c] for c, name in enumerate(spec.channelnames)}
+    return spec0, channels
 
 
 def is_ssdo(name):

@@ -242,13 +242,16 @@ std::string projection_name(ssdo::Camera::Projection p)
 
 py::dict process_file(const std::string& in_path, const std::string& out_path, const py::kwargs& kw)
 {
-    static const std::vector<std::string> reserved = {"half", "compression", "pass_through", "in_place"};
+    static const std::vector<std::string> reserved = {"half", "compression", "pass_through", "in_place",
+                                                      "single_part"};
     RunOptions o = run_options(kw, reserved);
     ssdo::WriteOptions wo;
     wo.half = kw_get<bool>(kw, "half", wo.half);
     wo.compression = kw_get<std::string>(kw, "compression", wo.compression);
     wo.pass_through = kw_get<bool>(kw, "pass_through", wo.pass_through);
     wo.allow_overwrite_input = kw_get<bool>(kw, "in_place", wo.allow_overwrite_input);
+    if (kw_get<bool>(kw, "single_part", false))
+        wo.layout = ssdo::WriteOptions::Layout::SinglePart;
 
     ssdo::Status st;
     std::string context;
@@ -579,10 +582,12 @@ PYBIND11_MODULE(_ssdo, m)
     // ---- functions -------------------------------------------------------------------
     m.def("process_file", &process_file, py::arg("in_path"), py::arg("out_path"),
           "process_file(in_path, out_path, **settings) -> dict\n\n"
-          "What `ssdo IN.exr -o OUT.exr` does: read the AOVs, estimate, write OUT.exr (input channels + SSDO "
-          "layers, atomically). Keywords: the settings (radius, samples, interleave, line, ..., env, env_color, "
-          "env_up, env_rotate, preset, aov, threads, settings=ssdo.Settings) and the writer's half, compression, "
-          "pass_through, in_place. Returns the counters, the preset and the camera source.");
+          "What `ssdo IN.exr -o OUT.exr` does: read the AOVs, estimate, write OUT.exr atomically (part 'ssdo' "
+          "with the SSDO layers, then the input's parts copied unchanged; single_part=True: one part with the "
+          "input's first part and the layers). Keywords: the settings (radius, samples, interleave, line, ..., "
+          "env, env_color, env_up, env_rotate, preset, aov, threads, settings=ssdo.Settings) and the writer's "
+          "half, compression, pass_through, in_place, single_part. Returns the counters, the preset and the "
+          "camera source.");
     m.def("inspect", &inspect, py::arg("path"),
           "inspect(path, preset='auto', aov=None) -> str: how the AOVs of `path` are mapped (`ssdo inspect`).");
     m.def("compute", &compute, py::arg("position"), py::arg("normal"), py::arg("albedo") = py::none(),

@@ -49,19 +49,36 @@ run_writes_layers() {
   "$SSDO" "$T/aovs.exr" -o "$T/out.exr" --preview "$T/out.png" -q || fail "run failed"
   [ -s "$T/out.png" ] || fail "no preview"
   ls -a "$T" | grep -q tmp && fail "temp file left behind"
-  $PY - "$T/out.exr" <<'PYEOF' || fail "output check failed"
+  $PY - "$T/out.exr" "$T/aovs.exr" <<'PYEOF' || fail "output check failed"
 import sys, OpenImageIO as oiio, numpy as np
+# Part 0 "ssdo": the result layers; part 1: the input's channels, copied unchanged.
 inp = oiio.ImageInput.open(sys.argv[1]); spec = inp.spec()
+assert spec.get_string_attribute("oiio:subimagename") == "ssdo"
 names = list(spec.channelnames)
-for c in ["SSAO.Y","SSDO_direct.R","SSDO_indirect.R","SSDO_beauty.R","P.X","N.Z","A"]:
+for c in ["SSAO.Y","SSDO_direct.R","SSDO_indirect.R","SSDO_beauty.R"]:
     assert c in names, (c, names)
 px = inp.read_image("float")
 ao = px[..., names.index("SSAO.Y")]
-new = [i for i, n in enumerate(names) if n.startswith("SSAO") or n.startswith("SSDO_")]
-assert np.isfinite(px[..., new]).all()   # pass-through Z keeps the renderer's inf sky
+assert np.isfinite(px).all()
 assert ao.min() >= 0 and ao.max() <= 1
 assert ao.min() < 0.9, "no occlusion at all on the spheres scene"
 assert spec.get_string_attribute("ssdo/version") != ""
+assert inp.seek_subimage(1, 0)
+passed = list(inp.spec().channelnames); pp = inp.read_image("float")
+src = oiio.ImageInput.open(sys.argv[2]); sn = list(src.spec().channelnames); sp = src.read_image("float")
+assert sorted(passed) == sorted(sn), (passed, sn)
+for c in sn:   # bit for bit, the renderer's inf sky in Z included
+    assert np.array_equal(pp[..., passed.index(c)].view(np.uint32), sp[..., sn.index(c)].view(np.uint32)), c
+assert not inp.seek_subimage(2, 0)
+PYEOF
+  # --single-part: one part with both, as before.
+  "$SSDO" "$T/aovs.exr" -o "$T/one.exr" --single-part -q || fail "--single-part run failed"
+  $PY - "$T/one.exr" <<'PYEOF' || fail "single-part output check failed"
+import sys, OpenImageIO as oiio
+inp = oiio.ImageInput.open(sys.argv[1]); names = list(inp.spec().channelnames)
+for c in ["SSAO.Y","SSDO_direct.R","SSDO_indirect.R","SSDO_beauty.R","P.X","N.Z","A"]:
+    assert c in names, (c, names)
+assert not inp.seek_subimage(1, 0)
 PYEOF
 }
 
@@ -367,8 +384,11 @@ color_data_channels_untouched() {
   "$SSDO" "$T/aovs.exr" -o "$T/acescg.exr" --aov-colorspace srgb_texture --working-space ACEScg --output-colorspace ACEScg -q || fail "acescg"
   $PY - "$T/aovs.exr" "$T/lin.exr" "$T/acescg.exr" <<'PYEOF' || fail "data channels changed"
 import sys, OpenImageIO as oiio, numpy as np
-def load(p):
-    i = oiio.ImageInput.open(p); n = list(i.spec().channelnames); return n, i.read_image("float")
+def load(p):  # every subimage's channels side by side (the output has the result part first)
+    i = oiio.ImageInput.open(p); names, imgs = [], []; si = 0
+    while i.seek_subimage(si, 0):
+        names += list(i.spec().channelnames); imgs.append(i.read_image("float")); si += 1
+    return names, np.concatenate(imgs, axis=-1)
 n0, a = load(sys.argv[1]); n1, b = load(sys.argv[2]); n2, c = load(sys.argv[3])
 for ch in ["P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "Z", "A", "albedo.R", "direct.G"]:
     x = a[..., n0.index(ch)]
@@ -647,13 +667,21 @@ os.truncate(sys.argv[2], size - spec.width * spec.height * 6 * 4 // 2)
 PYEOF
   err=$("$SSDO" "$T/two.exr" -o "$T/all.exr" 2>&1); [ $? -eq 1 ] || fail "the full run must fail on the cut lighting part"
   grep -q "lighting" <<<"$err" || fail "the error does not name the lighting part: $err"
-  "$SSDO" "$T/two.exr" -o "$T/ao.exr" --effects ao -q || fail "--effects ao must not read the lighting part"
+  # The estimate does not read the lighting part: with --single-part (which carries the
+  # first part only) the run succeeds.
+  "$SSDO" "$T/two.exr" -o "$T/ao.exr" --effects ao --single-part -q || fail "--effects ao must not read the lighting part"
   $PY - "$T/ao.exr" <<'PYEOF' || fail "ao output check failed"
 import sys, OpenImageIO as oiio
 s = oiio.ImageInput.open(sys.argv[1]).spec(); names = list(s.channelnames)
 assert "SSAO.Y" in names and "SSDO_direct.R" not in names, names
 assert "run ao" in s.get_string_attribute("ssdo/plan")
 PYEOF
+  # The default layout carries every part of the input: a part it cannot copy is an error
+  # that names it, and nothing is written (an output silently missing a part loses data).
+  err=$("$SSDO" "$T/two.exr" -o "$T/ao_parts.exr" --effects ao 2>&1); [ $? -eq 1 ] || fail "copying the cut part must fail"
+  grep -q "pass through failed (part 1 'lighting')" <<<"$err" || fail "the error does not name the cut part: $err"
+  [ -e "$T/ao_parts.exr" ] && fail "an output was written despite the error"
+  true
 }
 
 "$case_name"

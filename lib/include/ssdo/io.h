@@ -193,15 +193,32 @@ Status read_depth_layers(std::vector<DepthLayer>& dst, const Frame& frame, const
 
 /// Options for write_result().
 struct WriteOptions {
+    /// How the output holds the input's channels next to the result.
+    enum class Layout {
+        /// Part 0 "ssdo" holds the result layers (and the input's first-part metadata);
+        /// every part of the input follows unchanged, its compressed data copied byte for
+        /// byte: bit-exact whatever its compression, nothing dropped, and no decode or
+        /// re-encode of the pass-through channels. Readers that look at the first part
+        /// only (oiiotool, OIIO's ImageInput) see the result layers there.
+        Parts,
+        /// One part: the input's first part's channels (decoded and re-encoded with
+        /// `compression`) and the result layers, for tools that read one part only.
+        /// Further parts of a multi-part input are not carried over.
+        SinglePart,
+    };
+    Layout layout = Layout::Parts;           ///< --single-part selects SinglePart
     bool half = false;                       ///< write new layers as half floats
-    std::string compression = "zip";         ///< EXR compression name
+    std::string compression = "zip";         ///< EXR compression of the written (result) channels
     bool pass_through = true;                ///< copy the input's channels into the output
     bool allow_overwrite_input = false;      ///< --in-place (still via a temp file)
     std::vector<std::pair<std::string, std::string>> metadata;  ///< extra string attributes
 };
 
-/// Writes `result` (and, with pass_through, the channels of `input_path`'s first part)
-/// to `output_path` as a multi-layer EXR, atomically.
+/// Writes `result` (and, with pass_through, the channels of `input_path`) to `output_path`
+/// as an OpenEXR file laid out as `options.layout` says, atomically (a temp file in the
+/// same folder, renamed when complete). An input part named "ssdo" (an earlier run's
+/// result) is replaced, not copied; so are, in the single-part layout, input channels
+/// with the result's names. A non-EXR input is always written single-part.
 Status write_result(const std::string& output_path, const Result& result, const std::string& input_path,
                     const WriteOptions& options = {});
 

@@ -12,6 +12,7 @@
 #include "io/camera_fit.h"
 #include "test_util.h"
 
+#include <OpenImageIO/deepdata.h>
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
@@ -19,6 +20,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <unistd.h>
@@ -868,7 +870,170 @@ ssdo::Result make_result(int W, int H, bool colour = false)
     return res;
 }
 
-TEST(IoWrite, ResultCarriesInputChannelsAndLayers)
+// Every channel of every subimage of an EXR: name → (subimage, native type, values).
+struct ExrChannel {
+    int subimage;
+    OIIO::TypeDesc type;
+    std::vector<float> values;
+};
+std::map<std::string, ExrChannel> all_channels(const std::string& path, std::vector<std::string>* part_names = nullptr)
+{
+    std::map<std::string, ExrChannel> out;
+    auto in = OIIO::ImageInput::open(path);
+    EXPECT_TRUE(in) << OIIO::geterror();
+    if (!in)
+        return out;
+    for (int si = 0; in->seek_subimage(si, 0); ++si) {
+        const OIIO::ImageSpec& spec = in->spec();
+        if (part_names)
+            part_names->push_back(spec.get_string_attribute("oiio:subimagename"));
+        if (spec.deep)
+            continue;
+        std::vector<float> px(spec.image_pixels() * size_t(spec.nchannels));
+        EXPECT_TRUE(in->read_image(si, 0, 0, spec.nchannels, OIIO::TypeFloat, px.data())) << in->geterror();
+        for (int c = 0; c < spec.nchannels; ++c) {
+            ExrChannel& ch = out[spec.channelnames[size_t(c)]];
+            ch.subimage = si, ch.type = spec.channelformat(c);
+            for (size_t i = 0; i < spec.image_pixels(); ++i)
+                ch.values.push_back(px[i * size_t(spec.nchannels) + size_t(c)]);
+        }
+    }
+    return out;
+}
+
+TEST(IoWrite, PartsLayoutResultFirstThenInputCopiedExactly)
+{
+    ssdo_test::TempDir dir;
+    const Camera cam = test_camera(40, 30);
+    const Render r = render(cam, 5, 3, 26, 20);
+    const std::string in_path = dir.file("in.exr"), out_path = dir.file("out.exr");
+    // Two parts, the second lossy (its values are what the file says, not r's): both must
+    // come through bit for bit, without a second lossy encode.
+    Part light;
+    light.name = "light";
+    light.chans = vec3("spec", r.albedo, "RGB");
+    write_exr(in_path, r, 40, 30, {generic_part(r), light}, &cam, "zip");
+    const std::string lossy_path = dir.file("lossy.exr");
+    write_exr(lossy_path, r, 40, 30, {generic_part(r), light}, &cam, "dwaa");
+    const ssdo::Result res = make_result(26, 20, true);
+    ssdo::WriteOptions o;
+    o.half = true;
+    o.metadata = {{"ssdo/settings", "samples=16"}};
+    for (const std::string& src : {in_path, lossy_path}) {
+        SCOPED_TRACE(src);
+        ssdo::Status s = ssdo::write_result(out_path, res, src, o);
+        ASSERT_TRUE(s) << s.message();
+        EXPECT_TRUE(temp_leftovers(dir.path()).empty());
+        std::vector<std::string> parts, in_parts;
+        const auto out = all_channels(out_path, &parts);
+        // The input's channels: same values, same types, in parts after the result.
+        const auto want = all_channels(src, &in_parts);
+        in_parts.insert(in_parts.begin(), "ssdo");
+        EXPECT_EQ(parts, in_parts);
+        for (const auto& [name, ch] : want) {
+            ASSERT_EQ(out.count(name), 1u) << name;
+            EXPECT_EQ(out.at(name).subimage, ch.subimage + 1) << name;
+            EXPECT_EQ(out.at(name).type, ch.type) << name;
+            EXPECT_TRUE(out.at(name).values == ch.values) << name;  // bit-exact
+        }
+        // The result: part 0, half, values as given (multiples of 1/16 are exact in half).
+        ASSERT_EQ(out.count("SSAO.Y"), 1u);
+        EXPECT_EQ(out.at("SSAO.Y").subimage, 0);
+        EXPECT_EQ(out.at("SSAO.Y").type, OIIO::TypeHalf);
+        EXPECT_TRUE(out.at("SSAO.Y").values == res.ao);
+        EXPECT_EQ(out.size(), want.size() + 7);
+        auto in = OIIO::ImageInput::open(out_path);
+        ASSERT_TRUE(in);
+        const OIIO::ImageSpec spec = in->spec();  // part 0
+        EXPECT_EQ(spec.x, 5);
+        EXPECT_EQ(spec.y, 3);
+        EXPECT_EQ(spec.full_width, 40);
+        EXPECT_EQ(spec.full_height, 30);
+        EXPECT_EQ(spec.get_string_attribute("ssdo/version"), SSDO_VERSION_STRING);
+        EXPECT_EQ(spec.get_string_attribute("ssdo/settings"), "samples=16");
+        EXPECT_NE(spec.find_attribute("worldToCamera"), nullptr);  // camera metadata on the result part too
+        // The output reads back as a frame, and a second run on it replaces part "ssdo"
+        // instead of adding one.
+        ssdo::Frame f;
+        s = ssdo::read_frame(f, out_path);
+        EXPECT_TRUE(s) << s.message();
+        const std::string again = dir.file("again.exr");
+        ssdo::Result res2 = make_result(26, 20);
+        res2.ao.assign(res2.ao.size(), 0.25f);
+        s = ssdo::write_result(again, res2, out_path);
+        ASSERT_TRUE(s) << s.message();
+        std::vector<std::string> parts2;
+        const auto out2 = all_channels(again, &parts2);
+        EXPECT_EQ(parts2, in_parts);
+        EXPECT_EQ(out2.count("SSDO_direct.R"), 0u);  // the earlier result is gone, not carried
+        EXPECT_TRUE(out2.at("SSAO.Y").values == res2.ao);
+        for (const auto& [name, ch] : want)
+            EXPECT_TRUE(out2.at(name).values == ch.values) << name;
+    }
+}
+
+TEST(IoWrite, PartsLayoutCopiesTiledAndDeepParts)
+{
+    ssdo_test::TempDir dir;
+    const std::string tiled_path = dir.file("tiled.exr"), deep_path = dir.file("deep.exr");
+    const int W = 24, H = 16;
+    // A single tiled part (unnamed: it becomes "rgba").
+    OIIO::ImageSpec t(W, H, 4, OIIO::TypeFloat);
+    t.channelnames = {"N.X", "N.Y", "N.Z", "Z"};
+    t.tile_width = t.tile_height = 8;
+    std::vector<float> px(size_t(W) * H * 4);
+    for (size_t i = 0; i < px.size(); ++i)
+        px[i] = float(i % 23) * 0.37f;
+    auto o = OIIO::ImageOutput::create(tiled_path);
+    ASSERT_TRUE(o->open(tiled_path, t)) << o->geterror();
+    ASSERT_TRUE(o->write_image(OIIO::TypeFloat, px.data())) << o->geterror();
+    ASSERT_TRUE(o->close());
+    // A deep scanline part with 0..2 samples per pixel (OIIO writes no mixed deep/flat
+    // files, so it is a file of its own; the output then mixes both, as OpenEXR allows).
+    OIIO::ImageSpec d(W, H, 1, OIIO::TypeFloat);
+    d.channelnames = {"Z"};
+    d.deep = true;
+    d.attribute("oiio:subimagename", "deep");
+    o = OIIO::ImageOutput::create(deep_path);
+    ASSERT_TRUE(o->open(deep_path, d)) << o->geterror();
+    OIIO::DeepData dd(d);
+    for (int i = 0; i < W * H; ++i)
+        dd.set_samples(i, i % 3);
+    for (int i = 0; i < W * H; ++i)
+        for (int k = 0; k < i % 3; ++k)
+            dd.set_deep_value(i, 0, k, 1.0f + float(i) + 0.5f * float(k));
+    ASSERT_TRUE(o->write_deep_image(dd)) << o->geterror();
+    ASSERT_TRUE(o->close());
+
+    const std::string out_tiled = dir.file("out_tiled.exr"), out_deep = dir.file("out_deep.exr");
+    ssdo::Status s = ssdo::write_result(out_tiled, make_result(W, H), tiled_path);
+    ASSERT_TRUE(s) << s.message();
+    std::vector<std::string> parts;
+    const auto out = all_channels(out_tiled, &parts);
+    EXPECT_EQ(parts, (std::vector<std::string>{"ssdo", "rgba"}));
+    for (const auto& [name, ch] : all_channels(tiled_path))
+        EXPECT_TRUE(out.at(name).values == ch.values) << name;
+    auto in = OIIO::ImageInput::open(out_tiled);
+    ASSERT_TRUE(in && in->seek_subimage(1, 0));
+    EXPECT_EQ(in->spec().tile_width, 8);
+
+    s = ssdo::write_result(out_deep, make_result(W, H), deep_path);
+    ASSERT_TRUE(s) << s.message();
+    in = OIIO::ImageInput::open(out_deep);
+    ASSERT_TRUE(in);
+    EXPECT_FALSE(in->spec().deep);
+    ASSERT_TRUE(in->seek_subimage(1, 0));
+    ASSERT_TRUE(in->spec().deep);
+    OIIO::DeepData got;
+    ASSERT_TRUE(in->read_native_deep_image(1, 0, got)) << in->geterror();
+    for (int i = 0; i < W * H; ++i) {
+        ASSERT_EQ(int(got.samples(i)), i % 3);
+        for (int k = 0; k < i % 3; ++k)
+            ASSERT_EQ(got.deep_value(i, 0, k), 1.0f + float(i) + 0.5f * float(k));
+    }
+}
+
+TEST(IoWrite, SinglePartLayoutCarriesInputChannelsAndLayers)
 {
     ssdo_test::TempDir dir;
     const Camera cam = test_camera(40, 30);
@@ -877,6 +1042,7 @@ TEST(IoWrite, ResultCarriesInputChannelsAndLayers)
     write_exr(in_path, r, 40, 30, {generic_part(r)}, &cam);
     const ssdo::Result res = make_result(26, 20, true);
     ssdo::WriteOptions o;
+    o.layout = ssdo::WriteOptions::Layout::SinglePart;
     o.half = true;
     o.metadata = {{"ssdo/settings", "samples=16"}};
     ssdo::Status s = ssdo::write_result(out_path, res, in_path, o);
@@ -955,9 +1121,7 @@ TEST(IoWrite, RefusesToOverwriteItsInput)
     o.allow_overwrite_input = true;
     s = ssdo::write_result(in_path, res, in_path, o);
     ASSERT_TRUE(s) << s.message();
-    auto in = OIIO::ImageInput::open(in_path);
-    ASSERT_TRUE(in);
-    EXPECT_EQ(in->spec().nchannels, 15);
+    EXPECT_EQ(all_channels(in_path).size(), 15u);
     EXPECT_TRUE(temp_leftovers(dir.path()).empty());
 }
 

@@ -10,6 +10,24 @@
 
 #include "core/guarded.h"
 
+#include "io/exr_check.h"
+
+#include <Imath/half.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfDeepScanLineInputPart.h>
+#include <OpenEXR/ImfDeepScanLineOutputPart.h>
+#include <OpenEXR/ImfDeepTiledInputPart.h>
+#include <OpenEXR/ImfDeepTiledOutputPart.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputPart.h>
+#include <OpenEXR/ImfMultiPartInputFile.h>
+#include <OpenEXR/ImfMultiPartOutputFile.h>
+#include <OpenEXR/ImfOutputPart.h>
+#include <OpenEXR/ImfPartType.h>
+#include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfTiledInputPart.h>
+#include <OpenEXR/ImfTiledOutputPart.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -17,6 +35,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <exception>
 #include <memory>
@@ -164,21 +183,11 @@ bool storage_attribute(const std::string& name)
            l.compare(0, 5, "ssdo/") == 0;
 }
 
-Status write_result_impl(const std::string& out_path, const Result& result, const std::string& in_path,
+// The single-part layout: one part holding the input's first part's channels (decoded and
+// re-encoded, in bands) and the result layers.
+Status write_single_part(const std::string& out_path, const Result& result, const std::string& in_path,
                          const WriteOptions& opt)
 {
-    if (Status s = check_result(result); !s)
-        return s.with_context(out_path);
-    if (lower(fs::path(out_path).extension().string()) != ".exr")
-        return Status::Error(out_path + ": the output must be an OpenEXR file (.exr)");
-    if (Status s = check_target_dir(out_path); !s)
-        return s;
-    if (!in_path.empty() && !opt.allow_overwrite_input && same_file(out_path, in_path))
-        return Status::Error(out_path + ": refusing to overwrite the input file (write elsewhere, or allow "
-                                        "in-place writing explicitly)");
-    if (!valid_compression(opt.compression))
-        return Status::Error(out_path + ": unknown EXR compression '" + opt.compression +
-                             "' (none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab)");
     const std::vector<Layer> layers = result_layers(result);
     const int W = result.width, H = result.height;
 
@@ -300,6 +309,227 @@ Status write_result_impl(const std::string& out_path, const Result& result, cons
     if (in)
         in->close();
     return tmp.commit(out_path);
+}
+
+// ---- the parts layout -------------------------------------------------------------------
+// Part 0 "ssdo" holds the result layers; every part of the input follows as it is, its
+// compressed chunks copied byte for byte (OpenEXR's copyPixels: nothing decoded or
+// re-encoded). Pass-through is then bit-exact whatever the input's compression (a lossy
+// DWAA/B44 pass is not degraded again by each run), keeps every part of a multi-part
+// input, and costs a file copy instead of a decode and an encode of every channel, which
+// is most of a plain run's time (docs/accuracy.md, "End to end").
+
+constexpr const char* kResultPart = "ssdo";
+
+bool is_exr_file(const std::string& path)
+{
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f)
+        return false;
+    unsigned char m[4] = {0, 0, 0, 0};
+    const bool ok = std::fread(m, 1, 4, f) == 4 && m[0] == 0x76 && m[1] == 0x2f && m[2] == 0x31 && m[3] == 0x01;
+    std::fclose(f);
+    return ok;
+}
+
+// "zip", "zip:4", "dwaa:45" → the compression and its level (valid_compression() passed).
+Imf::Compression exr_compression(const std::string& c, Imf::Header& h)
+{
+    const size_t colon = c.find(':');
+    const std::string base = lower(c.substr(0, colon));
+    static const std::pair<const char*, Imf::Compression> table[] = {
+        {"none", Imf::NO_COMPRESSION}, {"rle", Imf::RLE_COMPRESSION},     {"zips", Imf::ZIPS_COMPRESSION},
+        {"zip", Imf::ZIP_COMPRESSION}, {"piz", Imf::PIZ_COMPRESSION},     {"pxr24", Imf::PXR24_COMPRESSION},
+        {"b44", Imf::B44_COMPRESSION}, {"b44a", Imf::B44A_COMPRESSION},   {"dwaa", Imf::DWAA_COMPRESSION},
+        {"dwab", Imf::DWAB_COMPRESSION}};
+    Imf::Compression out = Imf::ZIP_COMPRESSION;
+    for (const auto& t : table)
+        if (base == t.first)
+            out = t.second;
+    if (colon != std::string::npos) {
+        const double level = std::atof(c.c_str() + colon + 1);
+        if (out == Imf::ZIP_COMPRESSION || out == Imf::ZIPS_COMPRESSION)
+            h.zipCompressionLevel() = std::clamp(int(level), 1, 9);
+        else if (out == Imf::DWAA_COMPRESSION || out == Imf::DWAB_COMPRESSION)
+            h.dwaCompressionLevel() = float(std::max(0.0, level));
+    }
+    return out;
+}
+
+// Header attributes of the input's first part that are its storage, not its content (the
+// result part has its own), or that OpenEXR writes itself.
+bool exr_storage_attribute(const std::string& name)
+{
+    static const char* storage[] = {"channels", "compression", "dataWindow", "displayWindow", "lineOrder",
+                                    "name",     "type",        "tiles",      "chunkCount",    "version",
+                                    "maxSamplesPerPixel"};
+    for (const char* s : storage)
+        if (name == s)
+            return true;
+    return name.compare(0, 5, "ssdo/") == 0;
+}
+
+// Copies input part `p` into output part `part` chunk by chunk (its headers match).
+Status copy_part(Imf::MultiPartOutputFile& out, int part, Imf::MultiPartInputFile& in, int p,
+                 const std::string& in_path)
+{
+    const Imf::Header& h = in.header(p);
+    const std::string type = h.hasType()               ? h.type()
+                             : h.hasTileDescription() ? Imf::TILEDIMAGE
+                                                      : Imf::SCANLINEIMAGE;
+    try {
+        if (type == Imf::SCANLINEIMAGE) {
+            Imf::InputPart ip(in, p);
+            Imf::OutputPart(out, part).copyPixels(ip);
+        } else if (type == Imf::TILEDIMAGE) {
+            Imf::TiledInputPart ip(in, p);
+            Imf::TiledOutputPart(out, part).copyPixels(ip);
+        } else if (type == Imf::DEEPSCANLINE) {
+            Imf::DeepScanLineInputPart ip(in, p);
+            Imf::DeepScanLineOutputPart(out, part).copyPixels(ip);
+        } else if (type == Imf::DEEPTILE) {
+            Imf::DeepTiledInputPart ip(in, p);
+            Imf::DeepTiledOutputPart(out, part).copyPixels(ip);
+        } else {
+            return Status::Error(in_path + ": part " + std::to_string(p) + " has the unknown type '" + type +
+                                 "'; cannot pass it through");
+        }
+    } catch (const std::exception& e) {  // a truncated or damaged chunk: say it is the input's
+        return Status::Error(in_path + ": reading the channels to pass through failed (part " + std::to_string(p) +
+                             (h.hasName() ? " '" + h.name() + "'" : std::string()) + "): " + e.what());
+    }
+    return Status::OK();
+}
+
+Status write_parts(const std::string& out_path, const Result& result, const std::string& in_path,
+                   const WriteOptions& opt)
+{
+    const std::vector<Layer> layers = result_layers(result);
+    const int W = result.width, H = result.height;
+
+    std::unique_ptr<Imf::MultiPartInputFile> in;
+    std::vector<int> copied;  // input parts carried over
+    Imath::Box2i data_window(Imath::V2i(0, 0), Imath::V2i(W - 1, H - 1)), display_window = data_window;
+    if (!in_path.empty()) {
+        // The headers are walked first (as read_frame() does) so that OpenEXR never follows
+        // a lying size into a huge allocation, whoever calls us with whatever file.
+        if (Status s = io::check_exr_headers(in_path, ReadOptions{}); !s)
+            return s;
+        in = std::make_unique<Imf::MultiPartInputFile>(in_path.c_str());
+        const Imf::Header& h0 = in->header(0);
+        data_window = h0.dataWindow();
+        display_window = h0.displayWindow();
+        const int iw = data_window.max.x - data_window.min.x + 1, ih = data_window.max.y - data_window.min.y + 1;
+        if (iw != W || ih != H)
+            return Status::Error(in_path + ": data window " + std::to_string(iw) + "x" + std::to_string(ih) +
+                                 " differs from the result's " + std::to_string(W) + "x" + std::to_string(H));
+        if (opt.pass_through)
+            for (int p = 0; p < in->parts(); ++p)
+                // An earlier run's result part is what this result replaces.
+                if (!(in->header(p).hasName() && in->header(p).name() == kResultPart))
+                    copied.push_back(p);
+    }
+
+    // ---- the result part
+    std::vector<Imf::Header> headers;
+    Imf::Header rh(display_window, data_window);
+    if (in)
+        for (auto it = in->header(0).begin(); it != in->header(0).end(); ++it)
+            if (!exr_storage_attribute(it.name()))
+                rh.insert(it.name(), it.attribute());
+    rh.compression() = exr_compression(opt.compression, rh);
+    const Imf::PixelType newtype = opt.half ? Imf::HALF : Imf::FLOAT;
+    for (const Layer& l : layers)
+        for (const auto& n : l.names)
+            rh.channels().insert(n, Imf::Channel(newtype));
+    rh.insert("ssdo/version", Imf::StringAttribute(SSDO_VERSION_STRING));
+    for (const auto& kv : opt.metadata)
+        rh.insert(kv.first, Imf::StringAttribute(kv.second));
+    if (layers.empty() && copied.empty())
+        return Status::Error(out_path + ": nothing to write (no result layers and no input channels)");
+    const bool result_part = !layers.empty();
+    if (result_part) {
+        rh.setName(kResultPart);
+        rh.setType(Imf::SCANLINEIMAGE);
+        headers.push_back(rh);
+    }
+
+    // ---- the input's parts, headers as they are (a part needs a unique name in a
+    // multi-part file: an unnamed single part becomes "rgba", or "rgba_<n>")
+    std::vector<std::string> names;
+    if (result_part)
+        names.push_back(kResultPart);
+    for (int p : copied) {
+        Imf::Header h = in->header(size_t(p));
+        if (!h.hasType())
+            h.setType(h.hasTileDescription() ? Imf::TILEDIMAGE : Imf::SCANLINEIMAGE);
+        std::string name = h.hasName() ? h.name() : std::string("rgba");
+        for (int k = 2; std::find(names.begin(), names.end(), name) != names.end(); ++k)
+            name = (h.hasName() ? h.name() : std::string("rgba")) + "_" + std::to_string(k);
+        h.setName(name);
+        names.push_back(name);
+        if (!result_part && headers.empty())  // the metadata goes on the first part then
+            for (auto it = rh.begin(); it != rh.end(); ++it)
+                if (std::string(it.name()).compare(0, 5, "ssdo/") == 0)
+                    h.insert(it.name(), it.attribute());
+        headers.push_back(h);
+    }
+
+    TempFile tmp(temp_path_for(out_path));
+    {
+        Imf::MultiPartOutputFile out(tmp.path.c_str(), headers.data(), int(headers.size()));
+        int part = 0;
+        if (result_part) {
+            // One writePixels over the whole window: OpenEXR's thread pool compresses every
+            // chunk in parallel; the slices read the layers where they are (no interleaved copy).
+            // OpenEXR converts types when reading only: half layers are converted here.
+            Imf::OutputPart op(out, part++);
+            Imf::FrameBuffer fb;
+            std::vector<std::vector<Imath::half>> halves;
+            for (const Layer& l : layers) {
+                const size_t nc = l.names.size();
+                const char* base = reinterpret_cast<const char*>(l.data->data());
+                size_t elem = sizeof(float);
+                if (opt.half) {
+                    halves.emplace_back(l.data->begin(), l.data->end());
+                    base = reinterpret_cast<const char*>(halves.back().data());
+                    elem = sizeof(Imath::half);
+                }
+                for (size_t c = 0; c < nc; ++c)
+                    fb.insert(l.names[c], Imf::Slice::Make(newtype, base + c * elem, data_window, nc * elem,
+                                                           size_t(W) * nc * elem));
+            }
+            op.setFrameBuffer(fb);
+            op.writePixels(H);
+        }
+        for (int p : copied)
+            if (Status st = copy_part(out, part++, *in, p, in_path); !st)
+                return st;
+    }  // the destructor writes the offset tables (and cannot report a failure: checked below)
+    if (Status s = io::check_exr_headers(tmp.path, ReadOptions{}); !s)
+        return Status::Error(out_path + ": the file written is not complete: " + s.message());
+    return tmp.commit(out_path);
+}
+
+Status write_result_impl(const std::string& out_path, const Result& result, const std::string& in_path,
+                         const WriteOptions& opt)
+{
+    if (Status s = check_result(result); !s)
+        return s.with_context(out_path);
+    if (lower(fs::path(out_path).extension().string()) != ".exr")
+        return Status::Error(out_path + ": the output must be an OpenEXR file (.exr)");
+    if (Status s = check_target_dir(out_path); !s)
+        return s;
+    if (!in_path.empty() && !opt.allow_overwrite_input && same_file(out_path, in_path))
+        return Status::Error(out_path + ": refusing to overwrite the input file (write elsewhere, or allow "
+                                        "in-place writing explicitly)");
+    if (!valid_compression(opt.compression))
+        return Status::Error(out_path + ": unknown EXR compression '" + opt.compression +
+                             "' (none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab)");
+    // An input that is not OpenEXR has no parts to copy: its channels are re-encoded.
+    if (opt.layout == WriteOptions::Layout::SinglePart || (!in_path.empty() && !is_exr_file(in_path)))
+        return write_single_part(out_path, result, in_path, opt);
+    return write_parts(out_path, result, in_path, opt);
 }
 
 float srgb_oetf(float v)

@@ -72,7 +72,7 @@ def compute_imagebuf(imagebuf, **settings):
         raise Error(f"{label}: {why or 'the ImageBuf holds no image'}")
     if imagebuf.deep:
         raise Error(f"{label}: deep ImageBufs are not supported")
-    for k in ("in_place", "compression"):
+    for k in ("in_place", "compression", "single_part"):
         if k in settings:
             raise TypeError(f"compute_imagebuf() got an unexpected keyword argument '{k}'")
 
@@ -86,7 +86,9 @@ def compute_imagebuf(imagebuf, **settings):
         if not imagebuf.write(src):
             raise Error(f"{label}: cannot write it to a temporary EXR: {imagebuf.geterror() or oiio.geterror()}")
         try:
-            process_file(src, dst, compression="none", **settings)
+            # One part: the input's channels, then the layers (the file layout's part 0
+            # would hold the layers alone).
+            process_file(src, dst, compression="none", single_part=True, **settings)
         except Error as e:
             raise Error(relabel(str(e))) from None
 
