@@ -3,6 +3,9 @@
 # ssdo_bench_file times the phases of a run on a given EXR (tests/bench/end_to_end.sh).
 add_executable(ssdo_bench_file bench_file.cpp)
 target_link_libraries(ssdo_bench_file PRIVATE ssdo ssdo_flags)
+# ssdo_bench_scaling: compute()'s CPU time per sample over pixels ×4 and samples ×4.
+add_executable(ssdo_bench_scaling bench_scaling.cpp)
+target_link_libraries(ssdo_bench_scaling PRIVATE ssdo ssdo_flags)
 find_package(benchmark CONFIG)
 if(benchmark_FOUND AND SSDO_WITH_EMBREE)
   add_executable(ssdo_bench bench_estimators.cpp)
