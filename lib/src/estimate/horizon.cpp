@@ -18,6 +18,7 @@
 // Equation numbers are those of the ATVI-TR-16-01 technical report as we read it: eq. 2–3
 // the slice form, eq. 4 the horizon search, eq. 5 the clamp to the normal hemisphere,
 // eq. 7 the inner integral, eq. 10 the multibounce fit (compute.h).
+#include "core/clamp.h"
 #include "core/guarded.h"
 #include "estimate/horizon.h"
 
@@ -375,13 +376,6 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
     cnt.pixels_estimated += 1;
 }
 
-inline float clamp_finite(float v, float lo, float hi)
-{
-    if (!(v >= lo))  // NaN too
-        return lo;
-    return v > hi ? hi : v;
-}
-
 Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& env, const Settings& s,
                             int nthreads, Counters* counters)
 {
@@ -464,7 +458,7 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
         geometry_blur(bent, 3, frame, radius, s.blur_depth_tolerance, nthreads);
     }
     for (size_t i = 0; i < n; ++i)
-        ao[i] = frame.valid[i] ? clamp_finite(ao[i], 0.0f, 1.0f) : 1.0f;
+        ao[i] = frame.valid[i] ? detail::clamp_finite(ao[i], 0.0f, 1.0f) : 1.0f;
     for (size_t i = 0; i < bent.size() / 3; ++i) {
         glm::vec3 b(bent[3 * i], bent[3 * i + 1], bent[3 * i + 2]);
         float l = glm::length(b);
@@ -492,7 +486,7 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
                 }
             }
             for (int c = 0; c < 3; ++c)
-                direct[3 * i + size_t(c)] = clamp_finite(ao[i] * L[c], 0.0f, 3.0e38f);
+                direct[3 * i + size_t(c)] = detail::clamp_finite(ao[i] * L[c], 0.0f, detail::kMaxLight);
         }
     }
 
@@ -518,7 +512,7 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
                 float v = frame.albedo[k] * direct[k];
                 if (s.beauty_include_direct && !frame.direct.empty())
                     v += frame.direct[k];
-                r.beauty[k] = clamp_finite(v, 0.0f, 3.0e38f);
+                r.beauty[k] = detail::clamp_finite(v, 0.0f, detail::kMaxLight);
             }
         }
     }

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <ssdo/plan.h>
 
+#include "core/clamp.h"
+
 #include <sstream>
 
 namespace ssdo {
@@ -178,7 +180,7 @@ void fill_planned_zeros(Result& r, const Frame& f, const Plan& p, const Settings
                 float v = f.albedo[k] * 0.0f;
                 if (s.beauty_include_direct && !f.direct.empty())
                     v += f.direct[k];
-                r.beauty[k] = !(v >= 0.0f) ? 0.0f : v > 3.0e38f ? 3.0e38f : v;  // compute()'s clamp_finite
+                r.beauty[k] = detail::clamp_finite(v, 0.0f, detail::kMaxLight);  // as compute()'s compose
             }
         }
     }
