@@ -60,7 +60,9 @@ fi
 NREAD=$(echo "$READ_LIST" | tr ',' '\n' | grep -c .)
 say "channels ssdo's plan reads: $NREAD ($READ_LIST)"
 
-# --- end to end, side by side: the commands alternate, RUNS times each.
+# --- end to end, side by side: the commands alternate, RUNS times each. The default
+# output copies the input's parts unchanged after the result part; --single-part
+# decodes and re-encodes every input channel into one part with the result.
 # /usr/bin/time: %e wall s, %U user s, %S system s, %M max RSS KiB.
 declare -A T
 run_timed() {  # name, command...
@@ -74,6 +76,7 @@ for ((r = 1; r <= RUNS; ++r)); do
     run_timed ssdo "$SSDO" "$IN" -o "$OUT/out_ssdo.exr" -q
     run_timed ssdo_ao "$SSDO" "$IN" -o "$OUT/out_ssdo_ao.exr" --effects ao -q
     run_timed ssdo_direct "$SSDO" "$IN" -o "$OUT/out_ssdo_direct.exr" --effects ao,direct -q
+    run_timed ssdo_single "$SSDO" "$IN" -o "$OUT/out_ssdo_single.exr" --single-part -q
 done
 # median of column $2 (1 = wall, 2 = cpu = user + system, 3 = max RSS KiB) of name $1
 med() {
@@ -86,12 +89,13 @@ verdict() { awk -v v="$1" -v t="$2" 'BEGIN {print (v <= t) ? "met" : "missed"}';
 say ""
 say "== end to end (median of $RUNS alternating runs; cpu = user + system, all threads)"
 printf '%-44s %8s %8s %10s\n' command wall_s cpu_s maxrss_MiB | tee -a "$SUMMARY"
-for name in oiiotool ssdo ssdo_direct ssdo_ao; do
+for name in oiiotool ssdo ssdo_direct ssdo_ao ssdo_single; do
     case $name in
         oiiotool) label="oiiotool in.exr -o out.exr" ;;
         ssdo) label="ssdo in.exr -o out.exr (AO+direct+bounce)" ;;
         ssdo_direct) label="ssdo ... --effects ao,direct" ;;
         ssdo_ao) label="ssdo ... --effects ao" ;;
+        ssdo_single) label="ssdo ... --single-part (re-encodes all)" ;;
     esac
     printf '%-44s %8.2f %8.2f %10.0f\n' "$label" "$(med $name 1)" "$(med $name 2)" \
         "$(awk -v k="$(med $name 3)" 'BEGIN {print k / 1024}')" | tee -a "$SUMMARY"
