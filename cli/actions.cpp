@@ -289,37 +289,40 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
         if (auto st = ssdo::reference_compute(result, frame, scene, env, s, ro, nthreads); !st)
             return failed(job.in, st);
         visibility = "reference: " + std::to_string(ro.samples) + " rays per pixel against " + opt.mesh;
-    } else if (settings.effects == 0) {
-        // Every requested effect is a known zero (plan.zero_effects): nothing to estimate.
-    } else if (peel == "off") {
-        if (auto st = ssdo::compute(result, frame, env, settings, nthreads, &counters); !st)
-            return failed(job.in, st);
     } else {
-        ssdo::PeelInputs in;
-        in.thickness = opt.peel_thickness;
-        std::string sources = "first layer";
-        if (peel == "mesh") {
-            in.first_layer = false;
-            in.mesh = mesh;
-            sources = "mesh " + opt.mesh + (opt.views.empty() ? "" : "; --view not used: the mesh is the whole scene");
-        } else {
-            in.layers = std::move(file_layers);
-            for (const ssdo::Frame& v : views)
-                in.views.push_back(&v);
-            if (!in.layers.empty())
-                sources += " + " + std::to_string(in.layers.size()) + " file layer" + (in.layers.size() > 1 ? "s" : "");
-            if (!views.empty())
-                sources += " + " + std::to_string(views.size()) + " view" + (views.size() > 1 ? "s" : "");
-        }
+        // The plan carried out (run_plan: only the planned effects, then the requested
+        // layers known to be zero as zeros); nothing to build when nothing is estimated.
         ssdo::Occluders occ;
-        if (auto st = ssdo::build_occluders(occ, frame, in, nthreads); !st)
+        const bool peeling = peel != "off" && settings.effects != 0;
+        if (peeling) {
+            ssdo::PeelInputs in;
+            in.thickness = opt.peel_thickness;
+            std::string sources = "first layer";
+            if (peel == "mesh") {
+                in.first_layer = false;
+                in.mesh = mesh;
+                sources =
+                    "mesh " + opt.mesh + (opt.views.empty() ? "" : "; --view not used: the mesh is the whole scene");
+            } else {
+                in.layers = std::move(file_layers);
+                for (const ssdo::Frame& v : views)
+                    in.views.push_back(&v);
+                if (!in.layers.empty())
+                    sources +=
+                        " + " + std::to_string(in.layers.size()) + " file layer" + (in.layers.size() > 1 ? "s" : "");
+                if (!views.empty())
+                    sources += " + " + std::to_string(views.size()) + " view" + (views.size() > 1 ? "s" : "");
+            }
+            if (auto st = ssdo::build_occluders(occ, frame, in, nthreads); !st)
+                return failed(job.in, st);
+            visibility =
+                "peel " + peel + " (" + why + sources + ", " + std::to_string(occ.triangles()) + " triangles)";
+        }
+        if (auto st = ssdo::run_plan(result, plan, frame, env, opt.settings, peeling ? &occ : nullptr, nthreads,
+                                     &counters);
+            !st)
             return failed(job.in, st);
-        if (auto st = ssdo::compute(result, frame, env, settings, occ, nthreads, &counters); !st)
-            return failed(job.in, st);
-        visibility = "peel " + peel + " (" + why + sources + ", " + std::to_string(occ.triangles()) + " triangles)";
     }
-    if (!opt.reference)  // the requested layers the plan knows to be zero, as zeros
-        ssdo::fill_planned_zeros(result, frame, plan, opt.settings);
     if (opt.verbosity >= 2)
         std::printf("%s: visibility: %s\n", job.in.c_str(), visibility.c_str());
     ssdo::WriteOptions wo = opt.write;

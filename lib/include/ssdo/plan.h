@@ -70,9 +70,16 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
 /// result equals what the full path computes (plan_test.cpp).
 void fill_planned_zeros(Result& dst, const Frame& frame, const Plan& plan, const Settings& settings);
 
-/// The planned run of one frame with depth-buffer visibility, as the CLI and the plugins
-/// do it: make_plan(), compute() of only the planned effects (none when every requested
-/// effect is a known zero), fill_planned_zeros(). Read the frame with
+/// Carries out a plan made by make_plan() for the same frame, environment and settings:
+/// compute() of only the planned effects (none when every requested effect is a known
+/// zero), with depth-buffer visibility or, given `occluders`, the depth-peel correction
+/// (peel.h); then fill_planned_zeros(). `counters` (optional) is reset first and gets
+/// pixels_total also when nothing is estimated. `dst` is only assigned on success.
+Status run_plan(Result& dst, const Plan& plan, const Frame& frame, const Environment& env, const Settings& settings,
+                const Occluders* occluders = nullptr, int nthreads = 0, Counters* counters = nullptr);
+
+/// The planned run of one frame with depth-buffer visibility, as the plugins do it:
+/// make_plan(), then run_plan(). Read the frame with
 /// `ReadOptions::roles_wanted = plan_read_roles(settings)` first so unneeded AOVs are
 /// never read. `plan` receives the plan (also on failure, as far as it got).
 Status compute_planned(Result& dst, Plan& plan, const Frame& frame, const Environment& env, const Settings& settings,

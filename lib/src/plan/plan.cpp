@@ -186,11 +186,9 @@ void fill_planned_zeros(Result& r, const Frame& f, const Plan& p, const Settings
     }
 }
 
-Status compute_planned(Result& dst, Plan& plan, const Frame& frame, const Environment& env, const Settings& settings,
-                       int nthreads, Counters* counters)
+Status run_plan(Result& dst, const Plan& plan, const Frame& frame, const Environment& env, const Settings& settings,
+                const Occluders* occluders, int nthreads, Counters* counters)
 {
-    if (Status st = make_plan(plan, frame, env, settings); !st)
-        return st;
     Result r;
     if (counters) {
         *counters = Counters{};
@@ -199,12 +197,22 @@ Status compute_planned(Result& dst, Plan& plan, const Frame& frame, const Enviro
     if (plan.effects) {
         Settings planned = settings;
         planned.effects = plan.effects;
-        if (Status st = compute(r, frame, env, planned, nthreads, counters); !st)
+        if (Status st = occluders ? compute(r, frame, env, planned, *occluders, nthreads, counters)
+                                  : compute(r, frame, env, planned, nthreads, counters);
+            !st)
             return st;
     }
     fill_planned_zeros(r, frame, plan, settings);
     dst = std::move(r);
     return Status::OK();
+}
+
+Status compute_planned(Result& dst, Plan& plan, const Frame& frame, const Environment& env, const Settings& settings,
+                       int nthreads, Counters* counters)
+{
+    if (Status st = make_plan(plan, frame, env, settings); !st)
+        return st;
+    return run_plan(dst, plan, frame, env, settings, nullptr, nthreads, counters);
 }
 
 }  // namespace ssdo
