@@ -3,6 +3,7 @@
 // peel sources (peel.h), shared read-only by every worker thread.
 #include <ssdo/peel.h>
 
+#include "core/embree.h"
 #include "core/parallel.h"
 #include "peel/peel_internal.h"
 #include "scene/ray_mesh.h"
@@ -83,19 +84,7 @@ bool Occluders::matches(const Frame& frame) const
 }
 
 #if SSDO_WITH_EMBREE
-namespace {
-inline void set_ray(RTCRay& ray, const float org[3], const float dir[3], float tnear, float tfar)
-{
-    ray.org_x = org[0], ray.org_y = org[1], ray.org_z = org[2];
-    ray.dir_x = dir[0], ray.dir_y = dir[1], ray.dir_z = dir[2];
-    ray.tnear = tnear;
-    ray.tfar = tfar;
-    ray.time = 0;
-    ray.mask = 0xFFFFFFFFu;
-    ray.id = 0;
-    ray.flags = 0;
-}
-}  // namespace
+using detail::set_ray;
 #endif
 
 bool Occluders::occluded(const float org[3], const float dir[3], float tnear, float tfar) const
@@ -138,26 +127,8 @@ bool Occluders::intersect(const float org[3], const float dir[3], float tnear, f
 namespace {
 
 #if SSDO_WITH_EMBREE
-const char* embree_error_name(RTCError e)
-{
-    switch (e) {
-    case RTC_ERROR_NONE: return "no error";
-    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
-    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
-    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
-    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
-    case RTC_ERROR_CANCELLED: return "cancelled";
-    default: return "unknown error";
-    }
-}
-
-Status embree_status(RTCDevice device, const char* what)
-{
-    RTCError e = rtcGetDeviceError(device);
-    if (e == RTC_ERROR_NONE)
-        return Status::OK();
-    return Status::Error(std::string("embree: ") + what + ": " + embree_error_name(e));
-}
+using detail::embree_error_name;
+using detail::embree_status;
 
 // Attaches a camera-space triangle (per = 3) or quad (per = 4) geometry. Embree-allocated
 // buffers are padded for its 16-byte loads of the last vertex.

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "scene/ray_mesh.h"
 
+#include "core/embree.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -170,30 +172,8 @@ void RayMesh::release()
 }
 
 #if SSDO_WITH_EMBREE
-namespace {
-
-const char* embree_error_name(RTCError e)
-{
-    switch (e) {
-    case RTC_ERROR_NONE: return "no error";
-    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
-    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
-    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
-    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
-    case RTC_ERROR_CANCELLED: return "cancelled";
-    default: return "unknown error";
-    }
-}
-
-Status embree_status(RTCDevice device, const char* what)
-{
-    RTCError e = rtcGetDeviceError(device);
-    if (e == RTC_ERROR_NONE)
-        return Status::OK();
-    return Status::Error(std::string("embree: ") + what + ": " + embree_error_name(e));
-}
-
-}  // namespace
+using detail::embree_error_name;
+using detail::embree_status;
 #endif
 
 Status RayMesh::build(const Mesh& mesh, const Mat4d* transform)
@@ -267,19 +247,7 @@ Status RayMesh::build(const Mesh& mesh, const Mat4d* transform)
 }
 
 #if SSDO_WITH_EMBREE
-namespace {
-inline void set_ray(RTCRay& ray, const float org[3], const float dir[3], float tnear, float tfar)
-{
-    ray.org_x = org[0], ray.org_y = org[1], ray.org_z = org[2];
-    ray.dir_x = dir[0], ray.dir_y = dir[1], ray.dir_z = dir[2];
-    ray.tnear = tnear;
-    ray.tfar = tfar;
-    ray.time = 0;
-    ray.mask = 0xFFFFFFFFu;
-    ray.id = 0;
-    ray.flags = 0;
-}
-}  // namespace
+using detail::set_ray;
 #endif
 
 bool RayMesh::intersect(const float org[3], const float dir[3], float tnear, float tfar, RayHit& hit) const
