@@ -11,7 +11,7 @@
 // Used by tests/bench/end_to_end.sh; prints one "key value" line per measurement.
 #include <ssdo/ssdo.h>
 
-#include <time.h>
+#include "bench_clock.h"
 
 #include <algorithm>
 #include <chrono>
@@ -25,12 +25,7 @@
 
 namespace {
 
-double process_cpu_s()
-{
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
+using ssdo_bench::process_cpu_s;
 
 struct Timing {
     double wall_s = 0, cpu_s = 0;

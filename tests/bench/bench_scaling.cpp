@@ -12,7 +12,7 @@
 // One run prints every row, so the ratios compare like with like on one machine.
 #include <ssdo/ssdo.h>
 
-#include <time.h>
+#include "bench_clock.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -24,12 +24,7 @@
 
 namespace {
 
-double process_cpu_s()
-{
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
+using ssdo_bench::process_cpu_s;
 
 struct Row {
     int w, h, samples;
