@@ -6,8 +6,10 @@
 
 #include <ssdo/frame.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 #include <vector>
 
 namespace ssdo_test {
@@ -102,6 +104,52 @@ inline size_t pixel_of(const ssdo::Frame& f, const float p[3])
     f.camera.project(p, px, py);
     int x = int(std::floor(px)), y = int(std::floor(py));
     return size_t(y) * size_t(f.width) + size_t(x);
+}
+
+/// Floor y = −2 meeting a wall z = −6 that faces the camera: a 90° corner along the line
+/// y = −2, z = −6, seen with a 60° horizontal fov. The wall's pixels carry direct radiance
+/// `wall_radiance` (the floor's none).
+inline ssdo::Frame corner_frame(float wall_radiance = 0.0f, int W = 160, int H = 120)
+{
+    Plane floor{{0, 1, 0}, -2.0};
+    Plane wall{{0, 0, 1}, -6.0};
+    wall.radiance[0] = wall.radiance[1] = wall.radiance[2] = wall_radiance;
+    return analytic_frame(W, H, 60, {floor, wall});
+}
+
+/// Cosine-weighted visibility of a point on a floor at distance h from a perpendicular
+/// infinite wall, rays of length r. Under cosine weighting the projection of ω onto the
+/// floor is uniform on the unit disk (Malley), and the ray reaches the wall within r iff
+/// that projection's component towards the wall exceeds a = h/r: AO = 1 − (disk segment
+/// beyond a)/π = 1 − (acos a − a·sqrt(1 − a²))/π.
+inline double corner_ao(double h, double r)
+{
+    const double kPi = 3.14159265358979323846;
+    const double a = std::min(1.0, h / r);
+    return 1.0 - (std::acos(a) - a * std::sqrt(1 - a * a)) / kPi;
+}
+
+/// Mean of a layer (its first channel of `channels`), and of the closed form
+/// `expected(h)` at each pixel's own distance h from the wall, over 9 floor pixels of the
+/// corner_frame() row through the floor point at distance h. (A pixel spans ~0.14 units
+/// of h there — the floor is seen at a grazing angle — so each pixel is compared with the
+/// value at its own centre, not at the nominal h.)
+template <class F>
+std::pair<double, double> corner_mean_near(const ssdo::Frame& f, const std::vector<float>& layer, int channels,
+                                           double h, F expected)
+{
+    const float p[3] = {0.0f, -2.0f, float(-6.0 + h)};
+    const size_t c = pixel_of(f, p);
+    const int cx = int(c % size_t(f.width)), cy = int(c / size_t(f.width));
+    double got = 0, want = 0;
+    int n = 0;
+    for (int x = cx - 4; x <= cx + 4; ++x) {
+        const size_t i = size_t(cy) * size_t(f.width) + size_t(x);
+        got += layer[i * size_t(channels)];
+        want += expected(double(f.position[3 * i + 2]) + 6.0);
+        ++n;
+    }
+    return {got / n, want / n};
 }
 
 }  // namespace ssdo_test

@@ -30,38 +30,16 @@ Frame open_floor(int W = 96, int H = 72)
     return analytic_frame(W, H, 60, {floor});
 }
 
-// Floor y = -2 meeting a wall z = -6 that faces the camera: a 90° corner along y = -2, z = -6.
+// The corner scene (tests/analytic_scene.h), and the mean of AO against the closed form
+// over the 9 floor pixels at distance h from the wall.
 Frame corner(int W = 160, int H = 120)
 {
-    Plane floor{{0, 1, 0}, -2.0};
-    Plane wall{{0, 0, 1}, -6.0};
-    return analytic_frame(W, H, 60, {floor, wall});
+    return ssdo_test::corner_frame(0.0f, W, H);
 }
 
-// Cosine-weighted visibility within r of a floor point at distance h from a perpendicular
-// infinite wall (see estimate/ssdo_test.cpp): 1 − (acos a − a·sqrt(1 − a²))/π, a = h/r.
-double corner_ao(double h, double r)
-{
-    double a = std::min(1.0, h / r);
-    return 1.0 - (std::acos(a) - a * std::sqrt(1 - a * a)) / kPi;
-}
-
-// Mean of AO and of the closed form at each pixel's own h over 9 floor pixels of the row
-// through the floor point at distance h from the wall.
 std::pair<double, double> mean_near(const Frame& f, const std::vector<float>& ao, double h, double r)
 {
-    float p[3] = {0.0f, -2.0f, float(-6.0 + h)};
-    size_t c = ssdo_test::pixel_of(f, p);
-    int cx = int(c % size_t(f.width)), cy = int(c / size_t(f.width));
-    double got = 0, want = 0;
-    int n = 0;
-    for (int x = cx - 4; x <= cx + 4; ++x) {
-        size_t i = size_t(cy) * size_t(f.width) + size_t(x);
-        got += ao[i];
-        want += corner_ao(double(f.position[3 * i + 2]) + 6.0, r);
-        ++n;
-    }
-    return {got / n, want / n};
+    return ssdo_test::corner_mean_near(f, ao, 1, h, [r](double hh) { return ssdo_test::corner_ao(hh, r); });
 }
 
 Settings precise(Settings::Estimator e)

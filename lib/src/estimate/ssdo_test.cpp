@@ -10,6 +10,9 @@
 
 using namespace ssdo;
 using ssdo_test::analytic_frame;
+// The corner scene and its closed form: tests/analytic_scene.h.
+using ssdo_test::corner_ao;
+using ssdo_test::corner_frame;
 using ssdo_test::Plane;
 
 namespace {
@@ -21,48 +24,6 @@ Frame open_floor(int W = 96, int H = 72)
 {
     Plane floor{{0, 1, 0}, -2.0};
     return analytic_frame(W, H, 60, {floor});
-}
-
-// Floor y = -2 meeting a wall z = -6 that faces the camera: a 90° corner along the line
-// y = -2, z = -6. The wall's pixels carry direct radiance `wall_radiance`.
-Frame corner(float wall_radiance, int W = 160, int H = 120)
-{
-    Plane floor{{0, 1, 0}, -2.0};
-    Plane wall{{0, 0, 1}, -6.0};
-    wall.radiance[0] = wall.radiance[1] = wall.radiance[2] = wall_radiance;
-    return analytic_frame(W, H, 60, {floor, wall});
-}
-
-// Cosine-weighted visibility of a point on a floor at distance h from a perpendicular
-// infinite wall, rays of length r. Under cosine weighting the projection of ω onto the
-// floor is uniform on the unit disk (Malley), and the ray reaches the wall within r iff
-// that projection's component towards the wall exceeds a = h/r: AO = 1 − (disk segment
-// beyond a)/π = 1 − (acos a − a·sqrt(1 − a²))/π.
-double corner_ao(double h, double r)
-{
-    double a = std::min(1.0, h / r);
-    return 1.0 - (std::acos(a) - a * std::sqrt(1 - a * a)) / kPi;
-}
-
-// Mean of a layer, and of the closed form `expected(h)` at each pixel's own distance h
-// from the wall, over a row of floor pixels around the point at distance h. (A pixel
-// spans ~0.14 units of h here — the floor is seen at a grazing angle — so each pixel is
-// compared with the value at its own centre, not at the nominal h.)
-template <class F>
-std::pair<double, double> mean_near(const Frame& f, const std::vector<float>& layer, int channels, double h, F expected)
-{
-    float p[3] = {0.0f, -2.0f, float(-6.0 + h)};
-    size_t c = ssdo_test::pixel_of(f, p);
-    int cx = int(c % size_t(f.width)), cy = int(c / size_t(f.width));
-    double got = 0, want = 0;
-    int n = 0;
-    for (int x = cx - 4; x <= cx + 4; ++x) {
-        size_t i = size_t(cy) * size_t(f.width) + size_t(x);
-        got += layer[i * size_t(channels)];
-        want += expected(double(f.position[3 * i + 2]) + 6.0);
-        ++n;
-    }
-    return {got / n, want / n};
 }
 
 Settings precise()
@@ -117,7 +78,7 @@ TEST(Estimate, OpenPlaneUnderUniformMapEqualsTheMapValue)
 
 TEST(Estimate, CornerMatchesClosedFormWithManySamples)
 {
-    Frame f = corner(0.0f);
+    Frame f = corner_frame(0.0f);
     Result r;
     Settings s = precise();
     ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
@@ -126,14 +87,14 @@ TEST(Estimate, CornerMatchesClosedFormWithManySamples)
     // (an occluder beyond the last jittered step is missed: ≤ 1/16 of the radius) and the
     // pixel footprint of h.
     for (double h : {0.02, 0.25, 0.5, 0.8}) {
-        auto [got, expected] = mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
+        auto [got, expected] = ssdo_test::corner_mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
         EXPECT_NEAR(got, expected, 0.03) << "h = " << h;
     }
 }
 
 TEST(Estimate, CornerAtDefaultsIsClose)
 {
-    Frame f = corner(0.0f);
+    Frame f = corner_frame(0.0f);
     Result r;
     Settings s;
     ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
@@ -141,14 +102,14 @@ TEST(Estimate, CornerAtDefaultsIsClose)
     // steps per line (occluders beyond the second jittered step are missed). 0.08 is the
     // error budget the defaults are chosen for.
     for (double h : {0.02, 0.25, 0.5, 0.8}) {
-        auto [got, expected] = mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
+        auto [got, expected] = ssdo_test::corner_mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
         EXPECT_NEAR(got, expected, 0.08) << "h = " << h;
     }
 }
 
 TEST(Estimate, ConstantEnvironmentDirectIsAOTimesL)
 {
-    Frame f = corner(0.0f, 64, 48);
+    Frame f = corner_frame(0.0f, 64, 48);
     Result r;
     Settings s;
     s.blur = false;
@@ -164,7 +125,7 @@ TEST(Estimate, LitWallBounceMatchesFormFactor)
     // A wall of uniform radiance L seen from the floor: the irradiance from the part of
     // the wall within r is L·π·(1 − AO), so the albedo-free bounce is L·(1 − AO).
     const float L = 1.0f;
-    Frame f = corner(L);
+    Frame f = corner_frame(L);
     Result r;
     Settings s = precise();
     ASSERT_TRUE(compute(r, f, Environment::constant(0, 0, 0), s));
@@ -173,7 +134,7 @@ TEST(Estimate, LitWallBounceMatchesFormFactor)
     // hit of ω (measured errors 0.01–0.015).
     for (double h : {0.05, 0.25, 0.5}) {
         auto [got, expected] =
-            mean_near(f, r.indirect, 3, h, [&](double hh) { return L * (1.0 - corner_ao(hh, s.radius)); });
+            ssdo_test::corner_mean_near(f, r.indirect, 3, h, [&](double hh) { return L * (1.0 - corner_ao(hh, s.radius)); });
         EXPECT_NEAR(got, expected, 0.03) << "h = " << h;
     }
 }
@@ -185,7 +146,7 @@ TEST(Estimate, BounceStaysBoundedAsSendersTouch)
     // is ≤ π. Either way each sample adds at most L/N... and the paper's mode at most
     // N·L/N: the layer is bounded by L (auto) and N·L (paper) and stays finite.
     const float L = 1e6f;
-    Frame f = corner(L);
+    Frame f = corner_frame(L);
     for (auto mode : {Settings::SenderArea::Auto, Settings::SenderArea::Paper}) {
         Settings s;
         s.sender_mode = mode;
@@ -197,12 +158,12 @@ TEST(Estimate, BounceStaysBoundedAsSendersTouch)
     }
     // Continuity in d: a receiver moved towards the wall changes its bounce smoothly.
     Settings s = precise();
-    Frame g = corner(1.0f);
+    Frame g = corner_frame(1.0f);
     Result r;
     ASSERT_TRUE(compute(r, g, Environment::constant(0, 0, 0), s));
     double prev = -1;
     for (double h = 0.6; h >= 0.05; h -= 0.05) {
-        auto [got, expected] = mean_near(g, r.indirect, 3, h, [](double) { return 0.0; });
+        auto [got, expected] = ssdo_test::corner_mean_near(g, r.indirect, 3, h, [](double) { return 0.0; });
         if (prev >= 0) {
             EXPECT_LT(std::fabs(got - prev), 0.08) << "jump at h = " << h;
         }
@@ -246,7 +207,7 @@ TEST(Estimate, SphereOnPlaneMatchesClosedForm)
 
 TEST(Estimate, BitIdenticalOnAnyThreadCount)
 {
-    Frame f = corner(1.0f, 100, 75);
+    Frame f = corner_frame(1.0f, 100, 75);
     Settings s;
     Result a, b, c;
     ASSERT_TRUE(compute(a, f, Environment::constant(1, 1, 1), s, 1));

@@ -29,6 +29,8 @@
 
 using namespace ssdo;
 using ssdo_test::analytic_frame;
+using ssdo_test::corner_ao;
+using ssdo_test::corner_frame;
 using ssdo_test::Plane;
 
 namespace {
@@ -96,17 +98,9 @@ Settings precise()
     return s;
 }
 
-// Floor y = −2 meeting a wall z = −6 (a 90° corner), as in estimate/ssdo_test.cpp, and
-// the same two planes as a world-space mesh (the analytic camera's world is its camera
-// space). The mesh extends far beyond every ray's reach.
-Frame corner_frame(float wall_radiance)
-{
-    Plane floor{{0, 1, 0}, -2.0};
-    Plane wall{{0, 0, 1}, -6.0};
-    wall.radiance[0] = wall.radiance[1] = wall.radiance[2] = wall_radiance;
-    return analytic_frame(160, 120, 60, {floor, wall});
-}
-
+// The corner (tests/analytic_scene.h: corner_frame, corner_ao, corner_mean_near) as a
+// world-space mesh too (the analytic camera's world is its camera space). The mesh
+// extends far beyond every ray's reach.
 Mesh corner_mesh()
 {
     Mesh m;
@@ -116,32 +110,6 @@ Mesh corner_mesh()
     return m;
 }
 
-// Cosine-weighted visibility at distance h from a perpendicular wall, rays of length r
-// (estimate/ssdo_test.cpp): AO = 1 − (acos a − a·sqrt(1 − a²))/π, a = h/r.
-double corner_ao(double h, double r)
-{
-    double a = std::min(1.0, h / r);
-    return 1.0 - (std::acos(a) - a * std::sqrt(1 - a * a)) / kPi;
-}
-
-// Mean of a layer and of the closed form at each pixel's own distance from the wall,
-// over 9 floor pixels of the row at distance h.
-template <class F>
-std::pair<double, double> mean_near(const Frame& f, const std::vector<float>& layer, int channels, double h, F expected)
-{
-    float p[3] = {0.0f, -2.0f, float(-6.0 + h)};
-    size_t c = ssdo_test::pixel_of(f, p);
-    int cx = int(c % size_t(f.width)), cy = int(c / size_t(f.width));
-    double got = 0, want = 0;
-    int n = 0;
-    for (int x = cx - 4; x <= cx + 4; ++x) {
-        size_t i = size_t(cy) * size_t(f.width) + size_t(x);
-        got += layer[i * size_t(channels)];
-        want += expected(double(f.position[3 * i + 2]) + 6.0);
-        ++n;
-    }
-    return {got / n, want / n};
-}
 
 void write_text(const std::string& path, const std::string& text)
 {
@@ -341,8 +309,8 @@ TEST(Peel, CornerMatchesClosedFormWithMesh)
     // its plane, and the crease is closed by the shared deepest corners — so it must meet
     // the same bound, down to h = 0.02 where a skin or a leak at the crease would show.
     for (double h : {0.02, 0.25, 0.5, 0.8}) {
-        auto [got, expected] = mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
-        auto [got_l, expected_l] = mean_near(f, rl.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
+        auto [got, expected] = ssdo_test::corner_mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
+        auto [got_l, expected_l] = ssdo_test::corner_mean_near(f, rl.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
         EXPECT_NEAR(got, expected, 0.01) << "h = " << h;
         EXPECT_NEAR(got_l, expected_l, 0.01) << "h = " << h;
     }
@@ -496,7 +464,7 @@ TEST(Peel, MeshWithBadTrianglesIsCleaned)
     Result r;
     const Settings s = precise();
     ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s, occ));
-    auto [got, expected] = mean_near(f, r.ao, 1, 0.25, [&](double hh) { return corner_ao(hh, s.radius); });
+    auto [got, expected] = ssdo_test::corner_mean_near(f, r.ao, 1, 0.25, [&](double hh) { return corner_ao(hh, s.radius); });
     EXPECT_NEAR(got, expected, 0.01);  // as CornerMatchesClosedFormWithMesh
     std::size_t dropped = 0;
     Mesh cam;
@@ -580,7 +548,7 @@ TEST(Peel, LoadMeshGoodFiles)
     const Settings s = precise();
     ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s, occ));
     for (double h : {0.25, 0.5}) {
-        auto [got, expected] = mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
+        auto [got, expected] = ssdo_test::corner_mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
         EXPECT_NEAR(got, expected, 0.01) << "h = " << h;  // as CornerMatchesClosedFormWithMesh
     }
 
