@@ -9,7 +9,9 @@
 //
 // Beyond "no crash, no sanitizer report, no huge allocation" the harness checks the
 // contract: a failed read says so with a message naming the file, and every output of a
-// successful one is finite, SSAO in [0, 1], light ≥ 0, background AO 1 and dark.
+// successful one is finite, SSAO in [0, 1], light ≥ 0, background AO 1 and dark; then
+// write_result() copies the input's parts beside the result (or names the file it
+// refuses), and the result part reads back.
 #include <ssdo/compute.h>
 #include <ssdo/env.h>
 #include <ssdo/frame.h>
@@ -128,5 +130,23 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size)
     if (!c2)
         fail("compute failed on a frame read_frame accepted", c2.message());
     check(frame, r);
+    // The writer copies every part of the input chunk for chunk (write_result's parts
+    // layout): the fuzzed file's chunks go through OpenEXR's raw copy. It may refuse, but
+    // must say which file, leave no temp file, and what it writes must read back.
+    static const std::string out_path = path.substr(0, path.size() - 4) + "_out.exr";
+    const ssdo::Status w = ssdo::write_result(out_path, r, path);
+    if (!w) {
+        if (w.message().find(path) == std::string::npos && w.message().find(out_path) == std::string::npos)
+            fail("write error names no file", w.message());
+        return 0;
+    }
+    auto back = OIIO::ImageInput::open(out_path);
+    if (!back)
+        fail("written file does not open", OIIO::geterror());
+    std::vector<float> px(size_t(back->spec().image_pixels()) * size_t(back->spec().nchannels));
+    if (!back->read_image(0, 0, 0, back->spec().nchannels, OIIO::TypeFloat, px.data()))
+        fail("written result part does not read", back->geterror());
+    back->close();
+    std::remove(out_path.c_str());
     return 0;
 }

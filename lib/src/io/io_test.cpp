@@ -18,6 +18,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -1031,6 +1032,38 @@ TEST(IoWrite, PartsLayoutCopiesTiledAndDeepParts)
         for (int k = 0; k < i % 3; ++k)
             ASSERT_EQ(got.deep_value(i, 0, k), 1.0f + float(i) + 0.5f * float(k));
     }
+
+    // A deep chunk whose declared data size is 1 TiB (the file is a few KiB): refused
+    // before OpenEXR would allocate it, naming the file and part; nothing written.
+    std::string bytes;
+    {
+        std::ifstream f(deep_path, std::ios::binary);
+        bytes.assign((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    }
+    size_t at = 8;  // past magic and version: attributes (name\0 type\0 int32 size, value) up to a \0
+    while (at < bytes.size() && bytes[at] != '\0') {
+        at = bytes.find('\0', at) + 1;  // name
+        at = bytes.find('\0', at) + 1;  // type
+        std::int32_t size = 0;
+        std::memcpy(&size, &bytes[at], 4);
+        at += 4 + size_t(size);
+    }
+    ++at;  // the header's end; the offset table follows
+    std::uint64_t chunk = 0;
+    std::memcpy(&chunk, &bytes[at], 8);
+    ASSERT_LT(chunk + 28, bytes.size());
+    const std::uint64_t huge = std::uint64_t(1) << 40;
+    std::memcpy(&bytes[size_t(chunk) + 4 + 8], &huge, 8);  // y, sample count table size, packed size
+    const std::string bad_path = dir.file("deep_bad.exr"), out_bad = dir.file("out_bad.exr");
+    {
+        std::ofstream f(bad_path, std::ios::binary);
+        f << bytes;
+    }
+    s = ssdo::write_result(out_bad, make_result(W, H), bad_path);
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.message().find("deep_bad.exr: part 0 line 0 declares"), std::string::npos) << s.message();
+    EXPECT_FALSE(fs::exists(out_bad));
+    EXPECT_TRUE(temp_leftovers(dir.path()).empty());
 }
 
 TEST(IoWrite, SinglePartLayoutCarriesInputChannelsAndLayers)

@@ -34,6 +34,7 @@
 #include <atomic>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -369,6 +370,49 @@ bool exr_storage_attribute(const std::string& name)
     return name.compare(0, 5, "ssdo/") == 0;
 }
 
+// OpenEXR's deep copyPixels sizes its buffer from each chunk's declared sample-count and
+// data sizes (64-bit, from the file) before it reads a byte: a damaged or hostile chunk
+// could make it allocate and zero gigabytes. Every declared size is asked first (the same
+// raw-data call with no buffer only reports the size) and must fit in the file.
+Status check_deep_chunks(Imf::MultiPartInputFile& in, int p, const std::string& type, const std::string& in_path)
+{
+    std::error_code ec;
+    const std::uint64_t file_bytes = std::uint64_t(fs::file_size(in_path, ec));
+    if (ec)
+        return Status::Error(in_path + ": cannot stat: " + ec.message());
+    auto too_big = [&](std::uint64_t need, const std::string& where) {
+        return Status::Error(in_path + ": part " + std::to_string(p) + " " + where + " declares " +
+                             std::to_string(need) + " bytes, more than the file's " + std::to_string(file_bytes) +
+                             "; cannot pass it through");
+    };
+    if (type == Imf::DEEPSCANLINE) {
+        Imf::DeepScanLineInputPart ip(in, p);
+        const Imath::Box2i dw = ip.header().dataWindow();
+        for (int y = dw.min.y; y <= dw.max.y; ++y) {  // per line: a chunk's lines report the same size
+            std::uint64_t need = 0;
+            ip.rawPixelData(y, nullptr, need);
+            if (need > file_bytes)
+                return too_big(need, "line " + std::to_string(y));
+        }
+    } else {
+        Imf::DeepTiledInputPart ip(in, p);
+        for (int ly = 0; ly < ip.numYLevels(); ++ly)
+            for (int lx = 0; lx < ip.numXLevels(); ++lx) {
+                if (!ip.isValidLevel(lx, ly))
+                    continue;
+                for (int ty = 0; ty < ip.numYTiles(ly); ++ty)
+                    for (int tx = 0; tx < ip.numXTiles(lx); ++tx) {
+                        int dx = tx, dy = ty, llx = lx, lly = ly;
+                        std::uint64_t need = 0;
+                        ip.rawTileData(dx, dy, llx, lly, nullptr, need);
+                        if (need > file_bytes)
+                            return too_big(need, "tile " + std::to_string(tx) + "," + std::to_string(ty));
+                    }
+            }
+    }
+    return Status::OK();
+}
+
 // Copies input part `p` into output part `part` chunk by chunk (its headers match).
 Status copy_part(Imf::MultiPartOutputFile& out, int part, Imf::MultiPartInputFile& in, int p,
                  const std::string& in_path)
@@ -385,9 +429,13 @@ Status copy_part(Imf::MultiPartOutputFile& out, int part, Imf::MultiPartInputFil
             Imf::TiledInputPart ip(in, p);
             Imf::TiledOutputPart(out, part).copyPixels(ip);
         } else if (type == Imf::DEEPSCANLINE) {
+            if (Status st = check_deep_chunks(in, p, type, in_path); !st)
+                return st;
             Imf::DeepScanLineInputPart ip(in, p);
             Imf::DeepScanLineOutputPart(out, part).copyPixels(ip);
         } else if (type == Imf::DEEPTILE) {
+            if (Status st = check_deep_chunks(in, p, type, in_path); !st)
+                return st;
             Imf::DeepTiledInputPart ip(in, p);
             Imf::DeepTiledOutputPart(out, part).copyPixels(ip);
         } else {
