@@ -12,6 +12,7 @@
 //   4. per pixel: one quad over its four corner vertices (+ the optional shell).
 #include "peel/peel_internal.h"
 
+#include "core/guarded.h"
 #include "core/parallel.h"
 
 #include <glm/glm.hpp>
@@ -508,7 +509,7 @@ LayerView first_layer_view(const Frame& frame)
 
 Status first_layer_surface(Mesh& dst, const Frame& frame, const SurfaceOptions& opt, int nthreads)
 {
-    try {
+    return detail::guarded("first layer surface", "triangulating", [&]() -> Status {
         if (Status s = frame.validate(); !s)
             return s.with_context("first layer surface");
         detail::QuadMesh q;
@@ -518,16 +519,12 @@ Status first_layer_surface(Mesh& dst, const Frame& frame, const SurfaceOptions& 
             return s.with_context("first layer surface");
         dst = detail::quads_to_mesh(std::move(q));
         return Status::OK();
-    } catch (const std::bad_alloc&) {
-        return Status::Error("first layer surface: out of memory");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("first layer surface: ") + e.what());
-    }
+    });
 }
 
 Status layer_surface(Mesh& dst, const Frame& frame, const DepthLayer& layer, const SurfaceOptions& opt, int nthreads)
 {
-    try {
+    return detail::guarded("layer surface", "triangulating", [&]() -> Status {
         if (Status s = frame.validate(); !s)
             return s.with_context("layer surface");
         detail::LayerView v;
@@ -538,11 +535,7 @@ Status layer_surface(Mesh& dst, const Frame& frame, const DepthLayer& layer, con
             return s.with_context("depth layer '" + layer.name + "'");
         dst = detail::quads_to_mesh(std::move(q));
         return Status::OK();
-    } catch (const std::bad_alloc&) {
-        return Status::Error("layer surface: out of memory");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("layer surface: ") + e.what());
-    }
+    });
 }
 
 }  // namespace ssdo

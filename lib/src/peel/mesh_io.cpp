@@ -8,6 +8,7 @@
 // locale-independently (std::from_chars), and every failure names the file and line.
 #include <ssdo/peel.h>
 
+#include "core/guarded.h"
 #include "peel/peel_internal.h"
 
 #include <algorithm>
@@ -107,7 +108,7 @@ Status clean_mesh(Mesh& dst, const Mesh& src, const Mat4d* transform, std::size_
 
 Status camera_space_mesh(Mesh& dst, const Mesh& world, const Camera& camera, std::size_t* dropped)
 {
-    try {
+    return detail::guarded("camera space mesh", "transforming the mesh", [&]() -> Status {
         if (Status s = camera.validate(); !s)
             return s.with_context("camera space mesh: camera");
         std::size_t nonfinite = 0, degenerate = 0;
@@ -115,11 +116,7 @@ Status camera_space_mesh(Mesh& dst, const Mesh& world, const Camera& camera, std
         if (dropped)
             *dropped = nonfinite + degenerate;
         return s;
-    } catch (const std::bad_alloc&) {
-        return Status::Error("camera space mesh: out of memory");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("camera space mesh: ") + e.what());
-    }
+    });
 }
 
 namespace {
@@ -588,7 +585,7 @@ Status parse_ply(const std::string& path, const std::string& data, RawMesh& m)
 
 Status load_mesh(Mesh& dst, const std::string& path, MeshLoadInfo* info)
 {
-    try {
+    return detail::guarded(path, "loading the mesh", [&]() -> Status {
         std::string data;
         if (Status s = read_file(path, data); !s)
             return s;
@@ -621,11 +618,7 @@ Status load_mesh(Mesh& dst, const std::string& path, MeshLoadInfo* info)
         }
         dst = std::move(cleaned);
         return Status::OK();
-    } catch (const std::bad_alloc&) {
-        return Status::Error(path + ": out of memory while loading the mesh");
-    } catch (const std::exception& e) {
-        return Status::Error(path + ": " + e.what());
-    }
+    });
 }
 
 }  // namespace ssdo

@@ -4,6 +4,7 @@
 #include <ssdo/peel.h>
 
 #include "core/embree.h"
+#include "core/guarded.h"
 #include "core/parallel.h"
 #include "peel/peel_internal.h"
 #include "scene/ray_mesh.h"
@@ -299,7 +300,7 @@ Status build_impl(std::shared_ptr<Occluders::Impl>& out, const Frame& frame, con
 
 Status view_surface(Mesh& dst, const Frame& frame, const Frame& view, const SurfaceOptions& opt, int nthreads)
 {
-    try {
+    return detail::guarded("view surface", "triangulating", [&]() -> Status {
         if (Status s = frame.validate(); !s)
             return s.with_context("view surface: frame");
         if (Status s = detail::validate_surface_options(opt); !s)
@@ -309,29 +310,19 @@ Status view_surface(Mesh& dst, const Frame& frame, const Frame& view, const Surf
             return s.with_context("view surface");
         dst = detail::quads_to_mesh(std::move(q));
         return Status::OK();
-    } catch (const std::bad_alloc&) {
-        return Status::Error("view surface: out of memory");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("view surface: ") + e.what());
-    }
+    });
 }
 
 Status build_occluders(Occluders& dst, const Frame& frame, const PeelInputs& in, int nthreads)
 {
     dst.impl_.reset();
-    try {
+    return detail::guarded("peel", "building the occluders", [&]() -> Status {
         std::shared_ptr<Occluders::Impl> impl;
         if (Status s = build_impl(impl, frame, in, nthreads); !s)
             return s.with_context("peel");
         dst.impl_ = std::move(impl);
         return Status::OK();
-    } catch (const std::bad_alloc&) {
-        return Status::Error("peel: out of memory while building the occluders");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("peel: building the occluders failed: ") + e.what());
-    } catch (...) {
-        return Status::Error("peel: building the occluders failed");
-    }
+    });
 }
 
 }  // namespace ssdo

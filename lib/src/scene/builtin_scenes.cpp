@@ -6,6 +6,8 @@
 // reference's one-sided bounce agree on every visible surface.
 #include <ssdo/scene.h>
 
+#include "core/guarded.h"
+
 #include <glm/glm.hpp>
 
 #include <algorithm>
@@ -260,17 +262,13 @@ Status make_builtin_scene(Scene& dst, const std::string& name, int width, int he
     for (const BuiltinScene& entry : kScenes) {
         if (name != entry.name)
             continue;
-        try {
+        return detail::guarded("built-in scene '" + name + "'", "building it", [&]() -> Status {
             Scene s;
             s.name = name;
             entry.build(s, width, height);
             dst = std::move(s);
             return Status::OK();
-        } catch (const std::bad_alloc&) {
-            return Status::Error("built-in scene '" + name + "': out of memory");
-        } catch (const std::exception& e) {
-            return Status::Error("built-in scene '" + name + "': " + e.what());
-        }
+        });
     }
     std::string known;
     for (const BuiltinScene& s : kScenes)

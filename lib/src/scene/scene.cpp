@@ -229,7 +229,7 @@ Status render_scene(SceneRender& dst, const Scene& scene, int nthreads)
 
 Status scene_frame(Frame& dst, const SceneRender& render, const Scene& scene)
 {
-    try {
+    return detail::guarded("scene_frame", "converting the render", [&]() -> Status {
         if (Status s = detail::check_render(render, scene); !s)
             return s;
         Frame f;
@@ -253,11 +253,7 @@ Status scene_frame(Frame& dst, const SceneRender& render, const Scene& scene)
         f.classify_background();
         dst = std::move(f);
         return Status::OK();
-    } catch (const std::bad_alloc&) {
-        return Status::Error("scene_frame: out of memory");
-    } catch (const std::exception& e) {
-        return Status::Error(std::string("scene_frame: ") + e.what());
-    }
+    });
 }
 
 }  // namespace ssdo
