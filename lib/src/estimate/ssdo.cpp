@@ -17,13 +17,25 @@
 
 #include <glm/glm.hpp>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#include <xmmintrin.h>
+#define SSDO_SSE2 1
+#else
+#define SSDO_SSE2 0
+#endif
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <limits>
 #include <new>
-#include <optional>
 
 namespace ssdo {
 
@@ -43,13 +55,6 @@ namespace {
 
 constexpr float kPi = 3.14159265358979323846f;
 
-// What one hemisphere sample found.
-struct SampleHit {
-    bool occluded = false;
-    size_t sender = 0;  // pixel index of the occluder (valid when occluded), or detail::kHiddenSender
-    glm::vec3 hit{0.0f};  // ray-cast visibility only: the hit point, the sender's position
-};
-
 // One pixel as the depth test reads it, packed so that a test touches one cache line
 // instead of three (valid flag, position, normal: the tests land all over the radius,
 // and on a 1080p frame those arrays are far larger than the caches). sz is the camera
@@ -57,6 +62,39 @@ struct SampleHit {
 // test needs no valid flag), n its normal, d = dot(S, n) its tangent plane's offset.
 struct DepthTexel {
     float sz, nx, ny, nz, d;
+};
+
+// The texels of a frame, in memory the kernel may back with 2 MiB pages: the tests land
+// all over a radius of ~200 pixels, ~1000 distinct 4 KiB pages a tile, which is more
+// than the TLB holds (each texel load then costs a page walk too).
+class TexelBuffer {
+public:
+    TexelBuffer() = default;
+    TexelBuffer(const TexelBuffer&) = delete;
+    TexelBuffer& operator=(const TexelBuffer&) = delete;
+    ~TexelBuffer() { release(); }
+    void allocate(size_t n)
+    {
+        release();
+        constexpr size_t kHuge = size_t(2) << 20;
+        const size_t bytes = (n * sizeof(DepthTexel) + kHuge - 1) / kHuge * kHuge;
+        p_ = static_cast<DepthTexel*>(std::aligned_alloc(kHuge, bytes));
+        if (!p_)
+            throw std::bad_alloc();
+#if defined(MADV_HUGEPAGE)
+        madvise(p_, bytes, MADV_HUGEPAGE);  // a hint: without it (or refused) 4 KiB pages, same results
+#endif
+    }
+    void release()
+    {
+        std::free(p_);
+        p_ = nullptr;
+    }
+    DepthTexel* data() { return p_; }
+    DepthTexel& operator[](size_t i) { return p_[i]; }
+
+private:
+    DepthTexel* p_ = nullptr;
 };
 
 // Everything the per-pixel loop reads, resolved once per call.
@@ -76,10 +114,14 @@ struct Context {
     bool ortho;
     float fx, fy, cx, cy, width_f, height_f;
     std::vector<glm::vec3> pattern;  // M² interleaved sets × spp local directions (z = normal)
+    std::vector<std::uint32_t> jitter_hash;  // hash_u32(k) + φ: direction k's half of hash_combine(ph, k)
     const DepthTexel* texels = nullptr;  // the frame packed for test_point (not with rays)
     float cam_to_world[9];  // row-major rotation (+scale) of directions, for env look-ups
     const detail::EnvTable* env_table = nullptr;  // the map pre-filtered to env_solid_angle
     const detail::RayVisibility* rays = nullptr;  // set: ray casts against Occluders (peel.h)
+#if SSDO_SSE2
+    __m128 last_lane{};  // lane 3 set: the last point of a direction, at t = r
+#endif
 };
 
 // The depth test of one point Q on a sample segment (sec. 3.1: "a sample is occluded if
@@ -89,58 +131,36 @@ struct Context {
 // grazing angles). Distances are camera depths (−z): an occluder counts only if Q lies
 // more than bias·r behind it and the pixel's point is less than range_check·r in front
 // of Q — nearer is noise, farther is a distant surface (the range check / thickness).
-// Kept branch-light and in float: it runs samples × line steps times per pixel.
-// Where Q's depth test looks: the pixel index, or −1 when the depth buffer knows nothing
-// there (behind the camera, off-screen or NaN: call it open).
-inline std::int64_t project_point(const Context& cx, const glm::vec3& q)
+// Kept in float and free of branches (both sides of every choice are computed, then
+// selected): it runs samples × line steps times per pixel, and its outcomes are close to
+// random, so branches would mostly mispredict.
+template <bool Ortho>
+inline bool test_at(const Context& cx, float qx, float qy, float qz, const DepthTexel& st)
 {
-    const float dq = -q.z;  // Q's depth
-    float px, py;
-    if (cx.ortho) {
-        px = cx.cx + cx.fx * q.x;
-        py = cx.cy - cx.fy * q.y;
-    } else {
-        if (!(dq > 0))
-            return -1;  // behind the camera: nothing on screen can hide it
-        float inv = 1.0f / dq;
-        px = cx.cx + cx.fx * q.x * inv;
-        py = cx.cy - cx.fy * q.y * inv;
-    }
-    if (!(px >= 0 && py >= 0 && px < cx.width_f && py < cx.height_f))
-        return -1;
-    return std::int64_t(int(py)) * std::int64_t(cx.frame.width) + std::int64_t(int(px));
-}
-
-// The test itself, at the pixel project_point() found.
-inline bool test_at(const Context& cx, const glm::vec3& q, std::int64_t idx)
-{
-    const float dq = -q.z;
-    const DepthTexel& st = cx.texels[size_t(idx)];
+    const float dq = -qz;
     const float gap = dq + st.sz;  // how far the pixel's point lies in front of Q, in depth
-    if (!(gap < cx.range_dist && gap > -cx.range_dist))
-        return false;  // out of range, or a background pixel (sz is NaN)
+    // Out of range, or a background pixel (sz is NaN: both comparisons fail).
+    const bool in_range = gap < cx.range_dist && gap > -cx.range_dist;
     // The bias never drops below float precision at this depth (~80 ulp of dq): with a
     // tiny radius the tests would otherwise compare rounding noise, and a 1e-4 change of
     // the input would flip them at random.
     const float bias = std::max(cx.bias_dist, 1e-5f * std::fabs(dq));
     // q·n − d: the signed distance of Q from the tangent plane (times |n|).
-    const float qn = q.x * st.nx + q.y * st.ny + q.z * st.nz;
-    if (cx.ortho) {
-        if (st.nz * st.nz > 0.01f) {
-            // Q's ray is (q.x, q.y, z): it meets the tangent plane at depth ds.
-            float ds = -(st.d - st.nx * q.x - st.ny * q.y) / st.nz;
-            return dq - ds > bias;
-        }
-        return qn - st.d < -bias;
-    }
-    if (qn * qn > 0.01f * (q.x * q.x + q.y * q.y + q.z * q.z)) {
-        // Q's ray is t·q (Q at t = 1): it meets the tangent plane at t_s.
-        float ts = st.d / qn;
-        return (1.0f - ts) * dq > bias;
-    }
+    const float qn = qx * st.nx + qy * st.ny + qz * st.nz;
     // Grazing tangent plane (near a horizon or a silhouette): the intersection is
     // ill-conditioned, so ask only which side of the plane Q is on.
-    return qn - st.d < -bias;
+    const bool side = qn - st.d < -bias;
+    bool hit;
+    if constexpr (Ortho) {
+        // Q's ray is (q.x, q.y, z): it meets the tangent plane at depth ds.
+        const float ds = -(st.d - st.nx * qx - st.ny * qy) / st.nz;
+        hit = st.nz * st.nz > 0.01f ? dq - ds > bias : side;
+    } else {
+        // Q's ray is t·q (Q at t = 1): it meets the tangent plane at t_s.
+        const float ts = st.d / qn;
+        hit = qn * qn > 0.01f * (qx * qx + qy * qy + qz * qz) ? (1.0f - ts) * dq > bias : side;
+    }
+    return in_range & hit;
 }
 
 // Samples on a line (K steps per direction): the segment [0, r] along ω is tested at K
@@ -150,60 +170,52 @@ inline bool test_at(const Context& cx, const glm::vec3& q, std::int64_t idx)
 // ends behind it, so that one test finds every thick occluder. The K − 1 earlier points,
 // jittered within their strata, find the thin occluders a ray passes through.
 //
-// The tests land all over the radius, so their cost is the memory access, not the
-// arithmetic: the points of a batch of directions are projected first and their texels
-// prefetched, then tested in order (the same arithmetic in the same order as one
-// direction at a time, so the same bits; only the loads overlap).
-constexpr int kProbeBatch = 64;  // points per batch (directions × line steps)
+// The tests land all over the radius, so their cost is the memory access: a tile's
+// valid pixels are streamed as chunks of directions (a whole pixel at the defaults, at
+// most kChunkProbes points) through a three-stage software pipeline — chunk m is
+// projected and its texels prefetched, chunk m − 1 is tested and its senders
+// prefetched, chunk m − 2 is shaded — so that every load has a chunk's work to arrive
+// in. Each stage does the same arithmetic in the same order as one point at a time, so
+// the bits are the same; a direction's points are all tested (branch-free), the first
+// occluded one still decides.
+constexpr int kChunkProbes = 64;  // one bit each in a 64-bit mask
 
-struct Probe {
-    glm::vec3 q;
-    std::int64_t idx;  // pixel to test, or −1 (open)
-};
-
-// Projects direction w's K points into probes[0, K) and prefetches their texels.
-inline void probe_direction(const Context& cx, const glm::vec3& p, const glm::vec3& w, float jitter, Probe* probes)
+// The n lowest bits set (n in [0, 64]).
+constexpr std::uint64_t low_bits(int n)
 {
-    const int K = cx.s.line_steps;
-    const float r = cx.s.radius;
-    for (int k = 0; k < K; ++k) {
-        float t = k + 1 < K ? r * (float(k) + jitter) / float(K) : r;
-        Probe& pr = probes[k];
-        pr.q = p + t * w;
-        pr.idx = project_point(cx, pr.q);
-        if (pr.idx >= 0)
-            __builtin_prefetch(&cx.texels[size_t(pr.idx)]);
-    }
+    return n >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << n) - 1;
 }
 
-// The first occluded point of a direction's probes decides.
-inline SampleHit test_probes(const Context& cx, const Probe* probes, std::uint64_t& tests)
-{
-    SampleHit h;
-    const int K = cx.s.line_steps;
-    for (int k = 0; k < K; ++k) {
-        ++tests;
-        if (probes[k].idx >= 0 && test_at(cx, probes[k].q, probes[k].idx)) {
-            h.occluded = true;
-            h.sender = size_t(probes[k].idx);
-            return h;
-        }
-    }
-    return h;
-}
-
-struct PixelOut {
-    float ao = 1, direct[3] = {0, 0, 0}, indirect[3] = {0, 0, 0}, bent[3] = {0, 0, 0};
+// One pixel's estimate in progress.
+struct PixelState {
+    size_t i = 0;  // pixel index
+    glm::vec3 P{0.0f}, N{0.0f}, T{0.0f}, B{0.0f};
+    glm::vec3 Tw{0.0f}, Bw{0.0f}, Nw{0.0f};  // T, B, N in world space (environment map only)
+    const glm::vec3* pat = nullptr;           // its set of local directions (z = normal)
+    std::uint32_t ph = 0;                     // its jitter hash
+    int open = 0;
+    glm::vec3 bent{0.0f}, dir_sum{0.0f}, ind_sum{0.0f};
+    std::uint64_t tests = 0, lookups = 0, rays = 0;
 };
 
-void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cnt)
+// Where the estimates go.
+struct Outputs {
+    float* ao;
+    float* direct;    // null unless it is estimated per sample (an environment map)
+    float* indirect;  // null without the bounce
+    float* bent;      // null without bent normals
+};
+
+void begin_pixel(const Context& cx, int x, int y, PixelState& ps)
 {
     const Frame& f = cx.frame;
     const size_t i = size_t(y) * size_t(f.width) + size_t(x);
-    const glm::vec3 P(f.position[3 * i], f.position[3 * i + 1], f.position[3 * i + 2]);
-    const glm::vec3 N(f.normal[3 * i], f.normal[3 * i + 1], f.normal[3 * i + 2]);
+    ps = PixelState{};
+    ps.i = i;
+    ps.P = glm::vec3(f.position[3 * i], f.position[3 * i + 1], f.position[3 * i + 2]);
+    ps.N = glm::vec3(f.normal[3 * i], f.normal[3 * i + 1], f.normal[3 * i + 2]);
     glm::vec3 T0, B0;
-    orthonormal_basis(N, T0, B0);
+    orthonormal_basis(ps.N, T0, B0);
 
     // The pattern depends on the pixel's place in its M×M block (interleaving) and on a
     // per-block rotation about the normal hashed from the block's display coordinates and
@@ -217,119 +229,375 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
     const std::uint32_t bh = hash_combine(hash_combine(cx.s.seed, std::uint32_t(bx)), std::uint32_t(by));
     const float angle = 6.28318530717958647692f * hash_to_unit(bh);
     const float ca = std::cos(angle), sa = std::sin(angle);
-    const glm::vec3 T = ca * T0 + sa * B0, B = ca * B0 - sa * T0;
-    const std::uint32_t ph = hash_combine(hash_combine(cx.s.seed ^ 0x2545f491u, std::uint32_t(gx)), std::uint32_t(gy));
+    ps.T = ca * T0 + sa * B0, ps.B = ca * B0 - sa * T0;
+    ps.ph = hash_combine(hash_combine(cx.s.seed ^ 0x2545f491u, std::uint32_t(gx)), std::uint32_t(gy));
 
     // The frame in world space, for the environment look-ups: a sample's world direction
     // is then a combination of three vectors (not a matrix product and a normalisation
     // per sample; the look-up does not need unit length).
-    const bool env_map = cx.want_direct && !cx.env_constant;
-    glm::vec3 Tw(0.0f), Bw(0.0f), Nw(0.0f);
-    if (env_map) {
+    if (cx.want_direct && !cx.env_constant) {
         const float* R = cx.cam_to_world;
         auto to_world = [R](const glm::vec3& v) {
             return glm::vec3(R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z,
                              R[6] * v.x + R[7] * v.y + R[8] * v.z);
         };
-        Tw = to_world(T), Bw = to_world(B), Nw = to_world(N);
+        ps.Tw = to_world(ps.T), ps.Bw = to_world(ps.B), ps.Nw = to_world(ps.N);
     }
+    ps.pat = &cx.pattern[size_t(set) * size_t(cx.spp)];
+}
 
-    const glm::vec3* pat = &cx.pattern[size_t(set) * size_t(cx.spp)];
-    int open = 0;
-    glm::vec3 bent(0.0f), dir_sum(0.0f), ind_sum(0.0f);
-    std::uint64_t tests = 0, lookups = 0, rays = 0;
-    const int K = cx.s.line_steps;
-    const int batch = std::max(1, kProbeBatch / K);  // directions per batch
-    Probe probes[kProbeBatch > 0 ? kProbeBatch : 1];
-    glm::vec3 dirs[kProbeBatch];
-    for (int k = 0; k < cx.spp; ++k) {
-        const int b = k % batch;
-        if (b == 0 && !cx.rays) {
-            // Project the next batch of directions, prefetching what their tests read.
-            for (int j = k; j < std::min(cx.spp, k + batch); ++j) {
-                const glm::vec3& lj = pat[j];
-                dirs[j - k] = lj.x * T + lj.y * B + lj.z * N;
-                float jitter = hash_to_unit(hash_combine(ph, std::uint32_t(j)));
-                probe_direction(cx, P, dirs[j - k], jitter, &probes[size_t(j - k) * size_t(K)]);
-            }
+// Adds what one direction found: l its local direction, w the same in camera space.
+inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, const glm::vec3& w, bool occluded,
+                         size_t sender, const glm::vec3& hit)
+{
+    const Frame& f = cx.frame;
+    if (!occluded) {
+        ++ps.open;
+        ps.bent += w;
+        if (cx.want_direct && !cx.env_constant) {
+            // Cosine-weighted sampling (pdf cos θ/π) turns eq. (1)'s
+            // Σ ρ/π L_in V cos θ Δω into the mean of L_in·V; ρ is left out
+            // (albedo-free layer). L_in is pre-filtered to one sample's solid angle.
+            const glm::vec3 ww = l.x * ps.Tw + l.y * ps.Bw + l.z * ps.Nw;
+            float L[3];
+            cx.env_table->lookup(ww.x, ww.y, ww.z, L);
+            ++ps.lookups;
+            ps.dir_sum += glm::vec3(L[0], L[1], L[2]);
         }
-        const glm::vec3& l = pat[k];
-        const glm::vec3 w = cx.rays ? l.x * T + l.y * B + l.z * N : dirs[b];
-        SampleHit h;
-        if (cx.rays) {
-            ++rays;
-            h.occluded = cx.rays->trace(P, N, w, cx.want_indirect, h.sender, h.hit);
-        } else {
-            h = test_probes(cx, &probes[size_t(b) * size_t(K)], tests);
-        }
-        if (!h.occluded) {
-            ++open;
-            bent += w;
-            if (env_map) {
-                // Cosine-weighted sampling (pdf cos θ/π) turns eq. (1)'s
-                // Σ ρ/π L_in V cos θ Δω into the mean of L_in·V; ρ is left out
-                // (albedo-free layer). L_in is pre-filtered to one sample's solid angle.
-                const glm::vec3 ww = l.x * Tw + l.y * Bw + l.z * Nw;
-                float L[3];
-                cx.env_table->lookup(ww.x, ww.y, ww.z, L);
-                ++lookups;
-                dir_sum += glm::vec3(L[0], L[1], L[2]);
-            }
-        } else if (cx.want_indirect && h.sender != detail::kHiddenSender) {
-            // Eq. (2): the occluder's pixel is a small area light of area A_s with that
-            // pixel's direct radiance. Back-facing senders (cos θ_s ≤ 0) and senders
-            // below the receiver's horizon (cos θ_r ≤ 0) give nothing.
-            const size_t j = h.sender;
-            const glm::vec3 S =
-                cx.rays ? h.hit : glm::vec3(f.position[3 * j], f.position[3 * j + 1], f.position[3 * j + 2]);
-            const glm::vec3 NS(f.normal[3 * j], f.normal[3 * j + 1], f.normal[3 * j + 2]);
-            glm::vec3 v = S - P;
-            float d2 = glm::dot(v, v);
-            float d = std::sqrt(d2);
-            if (d > 0) {
-                float cos_r = glm::dot(N, v) / d;
-                float cos_s = -glm::dot(NS, v) / d;
-                if (cos_r > 0 && cos_s > 0) {
-                    float g;
-                    if (cx.sender_area <= 0) {
-                        // Auto: A_s,i = π d² / (N cos θ_s cos θ_r) cancels the geometry
-                        // term, leaving π/N per sample (the 1/N is applied below).
-                        g = kPi;
-                    } else {
-                        // Constant A_s. The d → 0 rule: A_s cos θ_s cos θ_r / d² becomes
-                        // A_s cos θ_s cos θ_r / (d² + A_s/π), the on-axis form factor of a
-                        // disk of area A_s (F = r²/(d² + r²)): exact far away, bounded by π
-                        // (a hemisphere of sender radiance) as d → 0, continuous in d.
-                        g = cx.spp * cx.sender_area * cos_r * cos_s / (d2 + cx.sender_area / kPi);
-                    }
-                    ind_sum += g * glm::vec3(f.direct[3 * j], f.direct[3 * j + 1], f.direct[3 * j + 2]);
+    } else if (cx.want_indirect && sender != detail::kHiddenSender) {
+        // Eq. (2): the occluder's pixel is a small area light of area A_s with that
+        // pixel's direct radiance. Back-facing senders (cos θ_s ≤ 0) and senders
+        // below the receiver's horizon (cos θ_r ≤ 0) give nothing.
+        const size_t j = sender;
+        const glm::vec3 S =
+            cx.rays ? hit : glm::vec3(f.position[3 * j], f.position[3 * j + 1], f.position[3 * j + 2]);
+        const glm::vec3 NS(f.normal[3 * j], f.normal[3 * j + 1], f.normal[3 * j + 2]);
+        glm::vec3 v = S - ps.P;
+        float d2 = glm::dot(v, v);
+        float d = std::sqrt(d2);
+        if (d > 0) {
+            float cos_r = glm::dot(ps.N, v) / d;
+            float cos_s = -glm::dot(NS, v) / d;
+            if (cos_r > 0 && cos_s > 0) {
+                float g;
+                if (cx.sender_area <= 0) {
+                    // Auto: A_s,i = π d² / (N cos θ_s cos θ_r) cancels the geometry
+                    // term, leaving π/N per sample (the 1/N is applied below).
+                    g = kPi;
+                } else {
+                    // Constant A_s. The d → 0 rule: A_s cos θ_s cos θ_r / d² becomes
+                    // A_s cos θ_s cos θ_r / (d² + A_s/π), the on-axis form factor of a
+                    // disk of area A_s (F = r²/(d² + r²)): exact far away, bounded by π
+                    // (a hemisphere of sender radiance) as d → 0, continuous in d.
+                    g = cx.spp * cx.sender_area * cos_r * cos_s / (d2 + cx.sender_area / kPi);
                 }
+                ps.ind_sum += g * glm::vec3(f.direct[3 * j], f.direct[3 * j + 1], f.direct[3 * j + 2]);
             }
         }
     }
+}
+
+// Writes a finished pixel's estimates and counts.
+void end_pixel(const Context& cx, const PixelState& ps, const Outputs& out, Counters& cnt)
+{
+    const size_t i = ps.i;
     const float inv = 1.0f / float(cx.spp);
-    out.ao = float(open) * inv;
-    if (cx.want_direct) {
-        if (cx.env_constant)  // constant environment: L_dir = AO · L, no look-ups
-            for (int c = 0; c < 3; ++c)
-                out.direct[c] = out.ao * cx.env_mean[c];
-        else
-            for (int c = 0; c < 3; ++c)
-                out.direct[c] = dir_sum[c] * inv;
-    }
-    if (cx.want_indirect)
+    out.ao[i] = float(ps.open) * inv;
+    if (out.direct)  // an environment map (constant: L_dir = AO · L, from the blurred AO)
         for (int c = 0; c < 3; ++c)
-            out.indirect[c] = ind_sum[c] * inv / kPi;  // irradiance / π: albedo-free radiance
-    if (cx.want_bent) {
-        float bl = glm::length(bent);
-        glm::vec3 bn = bl > 1e-12f ? bent / bl : N;
-        out.bent[0] = bn.x, out.bent[1] = bn.y, out.bent[2] = bn.z;
+            out.direct[3 * i + size_t(c)] = ps.dir_sum[c] * inv;
+    if (out.indirect)
+        for (int c = 0; c < 3; ++c)
+            out.indirect[3 * i + size_t(c)] = ps.ind_sum[c] * inv / kPi;  // irradiance / π: albedo-free radiance
+    if (out.bent) {
+        float bl = glm::length(ps.bent);
+        glm::vec3 bn = bl > 1e-12f ? ps.bent / bl : ps.N;
+        out.bent[3 * i] = bn.x, out.bent[3 * i + 1] = bn.y, out.bent[3 * i + 2] = bn.z;
     }
     cnt.samples += std::uint64_t(cx.spp);
-    cnt.depth_tests += tests;
-    cnt.env_lookups += lookups;
-    cnt.rays += rays;
+    cnt.depth_tests += ps.tests;
+    cnt.env_lookups += ps.lookups;
+    cnt.rays += ps.rays;
     cnt.pixels_estimated += 1;
+}
+
+// One pixel with ray-cast visibility (peel): one ray per direction, nothing to pipeline.
+void estimate_pixel_rays(const Context& cx, int x, int y, const Outputs& out, Counters& cnt)
+{
+    PixelState ps;
+    begin_pixel(cx, x, y, ps);
+    for (int k = 0; k < cx.spp; ++k) {
+        const glm::vec3& l = ps.pat[k];
+        const glm::vec3 w = l.x * ps.T + l.y * ps.B + l.z * ps.N;
+        size_t sender = 0;
+        glm::vec3 hit(0.0f);
+        ++ps.rays;
+        const bool occluded = cx.rays->trace(ps.P, ps.N, w, cx.want_indirect, sender, hit);
+        shade_sample(cx, ps, l, w, occluded, sender, hit);
+    }
+    end_pixel(cx, ps, out, cnt);
+}
+
+// A run of directions [j0, j1) of one pixel, with their points.
+struct Chunk {
+    int slot = 0;        // the pixel's PixelState in the ring
+    int j0 = 0, j1 = 0;  // its directions
+    int n = 0;           // its points, (j1 − j0)·K
+    bool last = false;   // the pixel's last chunk
+    std::uint64_t on_screen = 0;  // bit p: point p has a pixel to test (else it is open)
+    std::uint64_t occluded = 0;   // bit p: point p's depth test found an occluder
+    alignas(16) float qx[kChunkProbes], qy[kChunkProbes], qz[kChunkProbes];
+    alignas(16) std::int64_t idx[kChunkProbes];  // the pixel each point tests (0 where off screen)
+    glm::vec3 w[kChunkProbes];                   // the directions, camera space
+    std::int64_t sender[kChunkProbes];           // per direction: the first occluded point's pixel, or −1
+};
+
+// Stage 1: the chunk's points, projected, their texels prefetched.
+template <bool Ortho>
+void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
+{
+    const int K = cx.s.line_steps;
+    const float r = cx.s.radius;
+    int p = 0;
+#if SSDO_SSE2
+    // K a multiple of 4: a direction's points fill whole vectors (the default K = 4: one).
+    const bool by_vectors = K % 4 == 0;
+    const __m128 vr = _mm_set1_ps(r), vK = _mm_set1_ps(float(K));
+#else
+    const bool by_vectors = false;
+#endif
+    for (int j = c.j0; j < c.j1; ++j) {
+        const glm::vec3& l = ps.pat[j];
+        const glm::vec3 w = l.x * ps.T + l.y * ps.B + l.z * ps.N;
+        c.w[j - c.j0] = w;
+        // hash_combine(ph, j), with the pixel-independent half hash_u32(j) + φ tabled.
+        const std::uint32_t h = hash_u32(ps.ph ^ (cx.jitter_hash[size_t(j)] + (ps.ph << 6) + (ps.ph >> 2)));
+        const float jitter = hash_to_unit(h);
+        if (by_vectors) {
+#if SSDO_SSE2
+            const __m128 vj = _mm_set1_ps(jitter);
+            const __m128 wx = _mm_set1_ps(w.x), wy = _mm_set1_ps(w.y), wz = _mm_set1_ps(w.z);
+            const __m128 Px = _mm_set1_ps(ps.P.x), Py = _mm_set1_ps(ps.P.y), Pz = _mm_set1_ps(ps.P.z);
+            for (int k = 0; k < K; k += 4, p += 4) {
+                const __m128 kf = _mm_setr_ps(float(k), float(k + 1), float(k + 2), float(k + 3));
+                __m128 t = _mm_div_ps(_mm_mul_ps(vr, _mm_add_ps(kf, vj)), vK);
+                if (k + 4 == K)  // the segment's end: t = r exactly
+                    t = _mm_or_ps(_mm_and_ps(cx.last_lane, vr), _mm_andnot_ps(cx.last_lane, t));
+                _mm_store_ps(&c.qx[p], _mm_add_ps(Px, _mm_mul_ps(t, wx)));
+                _mm_store_ps(&c.qy[p], _mm_add_ps(Py, _mm_mul_ps(t, wy)));
+                _mm_store_ps(&c.qz[p], _mm_add_ps(Pz, _mm_mul_ps(t, wz)));
+            }
+#endif
+        } else {
+            for (int k = 0; k < K; ++k, ++p) {
+                const float t = k + 1 < K ? r * (float(k) + jitter) / float(K) : r;
+                c.qx[p] = ps.P.x + t * w.x;
+                c.qy[p] = ps.P.y + t * w.y;
+                c.qz[p] = ps.P.z + t * w.z;
+            }
+        }
+    }
+    // Where each point's depth test looks: its pixel, or off screen when the depth buffer
+    // knows nothing there (behind the camera, outside the frame or NaN: call it open).
+    const std::int64_t W = cx.frame.width;
+    std::uint64_t on = 0;
+#if SSDO_SSE2
+    // Four points at a time: the same IEEE operations as the scalar form below, and the
+    // pixel index iy·W + ix in 64 bits (SSE2 has no 32-bit lane product).
+    const __m128 sign = _mm_set1_ps(-0.0f), zero = _mm_setzero_ps();
+    const __m128 vcx = _mm_set1_ps(cx.cx), vcy = _mm_set1_ps(cx.cy), vfx = _mm_set1_ps(cx.fx), vfy = _mm_set1_ps(cx.fy);
+    const __m128 vw = _mm_set1_ps(cx.width_f), vh = _mm_set1_ps(cx.height_f);
+    const __m128i vW = _mm_set1_epi32(int(W)), zeroi = _mm_setzero_si128();
+    for (p = 0; p < c.n; p += 4) {
+        const __m128 qx = _mm_load_ps(&c.qx[p]), qy = _mm_load_ps(&c.qy[p]), qz = _mm_load_ps(&c.qz[p]);
+        const __m128 dq = _mm_xor_ps(qz, sign);
+        __m128 px, py, ok;
+        if constexpr (Ortho) {
+            px = _mm_add_ps(vcx, _mm_mul_ps(vfx, qx));
+            py = _mm_sub_ps(vcy, _mm_mul_ps(vfy, qy));
+            ok = _mm_cmpge_ps(px, zero);
+        } else {
+            const __m128 inv = _mm_div_ps(_mm_set1_ps(1.0f), dq);
+            px = _mm_add_ps(vcx, _mm_mul_ps(_mm_mul_ps(vfx, qx), inv));
+            py = _mm_sub_ps(vcy, _mm_mul_ps(_mm_mul_ps(vfy, qy), inv));
+            ok = _mm_and_ps(_mm_cmpgt_ps(dq, zero), _mm_cmpge_ps(px, zero));  // dq > 0: in front of the camera
+        }
+        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmpge_ps(py, zero), _mm_and_ps(_mm_cmplt_ps(px, vw), _mm_cmplt_ps(py, vh))));
+        on |= std::uint64_t(_mm_movemask_ps(ok)) << p;
+        // Off-screen lanes become pixel (0, 0): a harmless load, masked by on_screen.
+        const __m128i ix = _mm_cvttps_epi32(_mm_and_ps(ok, px)), iy = _mm_cvttps_epi32(_mm_and_ps(ok, py));
+        const __m128i row02 = _mm_mul_epu32(iy, vW), row13 = _mm_mul_epu32(_mm_srli_epi64(iy, 32), vW);
+        _mm_store_si128(reinterpret_cast<__m128i*>(&c.idx[p]),
+                        _mm_add_epi64(_mm_unpacklo_epi64(row02, row13), _mm_unpacklo_epi32(ix, zeroi)));
+        _mm_store_si128(reinterpret_cast<__m128i*>(&c.idx[p + 2]),
+                        _mm_add_epi64(_mm_unpackhi_epi64(row02, row13), _mm_unpackhi_epi32(ix, zeroi)));
+    }
+#else
+    for (p = 0; p < c.n; ++p) {
+        const float dq = -c.qz[p];
+        float px, py;
+        bool ok;
+        if constexpr (Ortho) {
+            px = cx.cx + cx.fx * c.qx[p];
+            py = cx.cy - cx.fy * c.qy[p];
+            ok = true;
+        } else {
+            const float inv = 1.0f / dq;
+            px = cx.cx + cx.fx * c.qx[p] * inv;
+            py = cx.cy - cx.fy * c.qy[p] * inv;
+            ok = dq > 0;  // behind the camera: nothing on screen can hide it
+        }
+        ok = ok && px >= 0 && py >= 0 && px < cx.width_f && py < cx.height_f;
+        const int ix = int(ok ? px : 0.0f), iy = int(ok ? py : 0.0f);
+        c.idx[p] = std::int64_t(iy) * W + std::int64_t(ix);
+        on |= std::uint64_t(ok) << p;
+    }
+#endif
+    c.on_screen = on & low_bits(c.n);
+    for (p = 0; p < c.n; ++p)
+        __builtin_prefetch(&cx.texels[size_t(c.idx[p])]);
+}
+
+// Stage 2: the depth tests; per direction, the first occluded point names the sender,
+// whose data the bounce will read (prefetched).
+template <bool Ortho>
+void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
+{
+    std::uint64_t occ = 0;
+#if SSDO_SSE2
+    // Four points at a time (test_at's operations, lane by lane): the texels gathered
+    // and transposed to (sz, nx, ny, nz) and d vectors.
+    const __m128 sign = _mm_set1_ps(-0.0f);
+    const __m128 range = _mm_set1_ps(cx.range_dist), neg_range = _mm_set1_ps(-cx.range_dist);
+    const __m128 bias_dist = _mm_set1_ps(cx.bias_dist), ulp = _mm_set1_ps(1e-5f);
+    const __m128 one = _mm_set1_ps(1.0f), graze = _mm_set1_ps(0.01f);
+    for (int p = 0; p < c.n; p += 4) {
+        const DepthTexel* t0 = &cx.texels[size_t(c.idx[p])];
+        const DepthTexel* t1 = &cx.texels[size_t(c.idx[p + 1])];
+        const DepthTexel* t2 = &cx.texels[size_t(c.idx[p + 2])];
+        const DepthTexel* t3 = &cx.texels[size_t(c.idx[p + 3])];
+        __m128 sz = _mm_loadu_ps(&t0->sz), nx = _mm_loadu_ps(&t1->sz);
+        __m128 ny = _mm_loadu_ps(&t2->sz), nz = _mm_loadu_ps(&t3->sz);
+        _MM_TRANSPOSE4_PS(sz, nx, ny, nz);
+        const __m128 d = _mm_setr_ps(t0->d, t1->d, t2->d, t3->d);
+        const __m128 qx = _mm_load_ps(&c.qx[p]), qy = _mm_load_ps(&c.qy[p]), qz = _mm_load_ps(&c.qz[p]);
+        const __m128 dq = _mm_xor_ps(qz, sign);
+        const __m128 gap = _mm_add_ps(dq, sz);
+        const __m128 in_range = _mm_and_ps(_mm_cmplt_ps(gap, range), _mm_cmpgt_ps(gap, neg_range));
+        // std::max(bias_dist, x) is (bias_dist < x ? x : bias_dist), which maxps(x, bias_dist) is.
+        const __m128 bias = _mm_max_ps(_mm_mul_ps(ulp, _mm_andnot_ps(sign, dq)), bias_dist);
+        const __m128 qn = _mm_add_ps(_mm_add_ps(_mm_mul_ps(qx, nx), _mm_mul_ps(qy, ny)), _mm_mul_ps(qz, nz));
+        const __m128 side = _mm_cmplt_ps(_mm_sub_ps(qn, d), _mm_xor_ps(bias, sign));
+        __m128 cond, hit;
+        if constexpr (Ortho) {
+            const __m128 ds =
+                _mm_div_ps(_mm_xor_ps(_mm_sub_ps(_mm_sub_ps(d, _mm_mul_ps(nx, qx)), _mm_mul_ps(ny, qy)), sign), nz);
+            cond = _mm_cmpgt_ps(_mm_mul_ps(nz, nz), graze);
+            hit = _mm_cmpgt_ps(_mm_sub_ps(dq, ds), bias);
+        } else {
+            const __m128 ts = _mm_div_ps(d, qn);
+            const __m128 q2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(qx, qx), _mm_mul_ps(qy, qy)), _mm_mul_ps(qz, qz));
+            cond = _mm_cmpgt_ps(_mm_mul_ps(qn, qn), _mm_mul_ps(graze, q2));
+            hit = _mm_cmpgt_ps(_mm_mul_ps(_mm_sub_ps(one, ts), dq), bias);
+        }
+        const __m128 o = _mm_and_ps(in_range, _mm_or_ps(_mm_and_ps(cond, hit), _mm_andnot_ps(cond, side)));
+        occ |= std::uint64_t(_mm_movemask_ps(o)) << p;
+    }
+#else
+    for (int p = 0; p < c.n; ++p)
+        occ |= std::uint64_t(test_at<Ortho>(cx, c.qx[p], c.qy[p], c.qz[p], cx.texels[size_t(c.idx[p])])) << p;
+#endif
+    c.occluded = occ & c.on_screen;
+    const int K = cx.s.line_steps;
+    const std::uint64_t per_dir = low_bits(K);
+    const Frame& f = cx.frame;
+    for (int d = 0, p = 0; d < c.j1 - c.j0; ++d, p += K) {
+        const std::uint64_t bits = (c.occluded >> p) & per_dir;
+        if (!bits) {
+            ps.tests += std::uint64_t(K);
+            c.sender[d] = -1;
+            continue;
+        }
+        const int k = __builtin_ctzll(bits);
+        ps.tests += std::uint64_t(k + 1);  // the tests a one-at-a-time loop makes: up to the first hit
+        const std::int64_t j = c.idx[p + k];
+        c.sender[d] = j;
+        if (cx.want_indirect) {
+            __builtin_prefetch(&f.position[3 * size_t(j)]);
+            __builtin_prefetch(&f.normal[3 * size_t(j)]);
+            __builtin_prefetch(&f.direct[3 * size_t(j)]);
+        }
+    }
+}
+
+// Stage 3: what each direction found, added in direction order.
+void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
+{
+    const glm::vec3 no_hit(0.0f);
+    for (int j = c.j0; j < c.j1; ++j) {
+        const std::int64_t s = c.sender[j - c.j0];
+        shade_sample(cx, ps, ps.pat[j], c.w[j - c.j0], s >= 0, s >= 0 ? size_t(s) : 0, no_hit);
+    }
+}
+
+// Every valid pixel of tile t, through the pipeline.
+template <bool Ortho>
+void estimate_tile(const Context& cx, const Tile& t, const Outputs& out, Counters& cnt)
+{
+    const Frame& f = cx.frame;
+    const int K = cx.s.line_steps;
+    const int per_chunk = std::max(1, kChunkProbes / K);  // directions per chunk
+    // At most three chunks are in flight, so at most three pixels: a ring of four states
+    // never reuses one that is still being shaded.
+    PixelState ring[4];
+    Chunk chunks[3]{};  // zeroed: the vector loops read up to 3 points past a chunk's end (ignored)
+    int pixels = 0;                  // pixels begun
+    int x = t.x0, y = t.y0, j = 0;  // the next chunk starts at direction j of pixel (x, y)
+    auto next_chunk = [&](Chunk& c) {
+        if (j == 0) {  // a new pixel: the next valid one
+            for (;;) {
+                if (x >= t.x1)
+                    x = t.x0, ++y;
+                if (y >= t.y1)
+                    return false;
+                if (f.valid[size_t(y) * size_t(f.width) + size_t(x)])
+                    break;
+                ++x;  // background: AO 1, no light, never estimated
+            }
+            begin_pixel(cx, x, y, ring[pixels % 4]);
+            ++pixels;
+        }
+        c.slot = (pixels - 1) % 4;
+        c.j0 = j;
+        c.j1 = std::min(cx.spp, j + per_chunk);
+        c.n = (c.j1 - c.j0) * K;
+        c.last = c.j1 == cx.spp;
+        project_chunk<Ortho>(cx, ring[c.slot], c);
+        j = c.last ? 0 : c.j1;
+        if (c.last)
+            ++x;
+        return true;
+    };
+    int made = 0, tested = 0, shaded = 0;
+    bool more = true;
+    for (;;) {
+        if (more && next_chunk(chunks[made % 3]))
+            ++made;
+        else
+            more = false;
+        while (tested < made - (more ? 1 : 0)) {
+            Chunk& c = chunks[tested++ % 3];
+            test_chunk<Ortho>(cx, ring[c.slot], c);
+        }
+        while (shaded < tested - (more ? 1 : 0)) {
+            const Chunk& c = chunks[shaded++ % 3];
+            shade_chunk(cx, ring[c.slot], c);
+            if (c.last)
+                end_pixel(cx, ring[c.slot], out, cnt);
+        }
+        if (!more)
+            return;
+    }
 }
 
 // Sanitises one output value: finite and within [lo, hi].
@@ -357,7 +625,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     }
 
     Context cx{frame, s, env, false, false, false, false, false, {0, 0, 0}, 0, 0, 0, 0, 0, 0,
-               false, 0, 0, 0, 0, 0, 0, {}, nullptr, {}, nullptr, nullptr};
+               false, 0, 0, 0, 0, 0, 0, {}, {}, nullptr, {}, nullptr, nullptr};
     cx.want_ao = (s.effects & kEffectAO) != 0;
     cx.want_direct = (s.effects & kEffectDirect) != 0;
     // The bounce needs the senders' direct radiance: without the AOV there is no effect.
@@ -409,14 +677,21 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                 cosine_hemisphere((float(k) + xi) / float(cx.spp), wrap_add(radical_inverse2(std::uint32_t(k)), xi));
     }
 
+#if SSDO_SSE2
+    cx.last_lane = _mm_castsi128_ps(_mm_setr_epi32(0, 0, 0, -1));
+#endif
+    cx.jitter_hash.resize(size_t(cx.spp));
+    for (int k = 0; k < cx.spp; ++k)
+        cx.jitter_hash[size_t(k)] = hash_u32(std::uint32_t(k)) + 0x9e3779b9u;
+
     const int W = frame.width, H = frame.height;
     const size_t n = frame.pixels();
 
     // The frame packed for the depth tests (20 bytes a pixel; the ray-cast path does not
     // test depths).
-    std::vector<DepthTexel> texels;
+    TexelBuffer texels;
     if (!cx.rays) {
-        texels.resize(n);
+        texels.allocate(n);
         parallel_for(H, nthreads, [&](int y0, int y1) {
             const float nan = std::numeric_limits<float>::quiet_NaN();
             for (size_t i = size_t(y0) * size_t(W); i < size_t(y1) * size_t(W); ++i) {
@@ -454,30 +729,24 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
             skip.fill(t, ao, direct, cnt);
             return;
         }
+        const Outputs out{ao.data(), cx.want_direct && !cx.env_constant ? direct.data() : nullptr,
+                          cx.want_indirect ? indirect.data() : nullptr, cx.want_bent ? bent.data() : nullptr};
+        if (!cx.rays) {
+            if (cx.ortho)
+                estimate_tile<true>(cx, t, out, cnt);
+            else
+                estimate_tile<false>(cx, t, out, cnt);
+            return;
+        }
         // Embree traversal slows down by orders of magnitude on denormals, and workers do
         // not inherit the caller's FP mode; the plain path keeps its mode (and bits).
-        std::optional<detail::DenormalsGuard> guard;
-        if (cx.rays)
-            guard.emplace();
+        detail::DenormalsGuard guard;
         for (int y = t.y0; y < t.y1; ++y)
-            for (int x = t.x0; x < t.x1; ++x) {
-                size_t i = size_t(y) * size_t(W) + size_t(x);
-                if (!frame.valid[i])
-                    continue;  // background: AO 1, no light, never estimated
-                PixelOut o;
-                estimate_pixel(cx, x, y, o, cnt);
-                ao[i] = o.ao;
-                for (int c = 0; c < 3; ++c) {
-                    if (cx.want_direct && !cx.env_constant)  // constant: from the blurred AO below
-                        direct[3 * i + size_t(c)] = o.direct[c];
-                    if (cx.want_indirect)
-                        indirect[3 * i + size_t(c)] = o.indirect[c];
-                    if (cx.want_bent)
-                        bent[3 * i + size_t(c)] = o.bent[c];
-                }
-            }
+            for (int x = t.x0; x < t.x1; ++x)
+                if (frame.valid[size_t(y) * size_t(W) + size_t(x)])  // background: AO 1, never estimated
+                    estimate_pixel_rays(cx, x, y, out, cnt);
     });
-    std::vector<DepthTexel>().swap(texels);  // not needed past the estimate: lower peak memory
+    texels.release();  // not needed past the estimate: lower peak memory
     cx.texels = nullptr;
 
     if (s.blur && (cx.M > 1 || s.blur_radius > 0)) {
