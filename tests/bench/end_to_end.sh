@@ -8,6 +8,7 @@
 #
 #   bash tests/bench/end_to_end.sh [OUTDIR]            # OUTDIR keeps the files and summary.txt
 #   BUILD_DIR=build SIZE=1920x1080 RUNS=3 SCENE=cornell bash tests/bench/end_to_end.sh
+#   IN_FILE=shot.0101.exr bash tests/bench/end_to_end.sh     # your renderer's file instead
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -39,24 +40,34 @@ say "kernel: $(uname -sr)"
 say "oiiotool: $(oiiotool --version 2>&1 | head -1); ssdo: $("$SSDO" --version 2>&1 | head -1)"
 say "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 
-# --- the input: a built-in scene (14 channels) plus 12 more, as a renderer's file has
-# (specular, emission, a cryptomatte-like and a motion layer; copies of existing data).
-IN=$OUT/in.exr
-"$SSDO" scene "$SCENE" --size "$SIZE" -o "$OUT/aovs.exr" -q
-oiiotool "$OUT/aovs.exr" --dup \
-    --ch albedo.R,albedo.G,albedo.B,direct.R,direct.G,direct.B,N.X,N.Y,N.Z,P.X,P.Y,P.Z \
-    --chnames spec.R,spec.G,spec.B,emit.R,emit.G,emit.B,crypto.R,crypto.G,crypto.B,motion.X,motion.Y,motion.Z \
-    --chappend --compression zip -o "$IN"
-CHANNELS=$(oiiotool --info -v "$IN" | sed -n 's/.*channel list: //p' | head -1)
-NCH=$(echo "$CHANNELS" | tr ',' '\n' | grep -c .)
+# --- the input: IN_FILE (your renderer's file, used as it is), or a built-in scene (14
+# channels) plus 12 more, as a renderer's file has (specular, emission, a cryptomatte-like
+# and a motion layer; copies of existing data).
+if [[ -n ${IN_FILE:-} ]]; then
+    [[ -f $IN_FILE ]] || { echo "end_to_end.sh: IN_FILE=$IN_FILE does not exist" >&2; exit 2; }
+    IN=$OUT/in.exr
+    cp "$IN_FILE" "$IN"
+    WHAT=$(basename "$IN_FILE")
+    SIZE=$(oiiotool --info "$IN" | head -1 | grep -oE '[0-9]+ x +[0-9]+' | head -1 | tr -d ' ')
+else
+    IN=$OUT/in.exr
+    "$SSDO" scene "$SCENE" --size "$SIZE" -o "$OUT/aovs.exr" -q
+    oiiotool "$OUT/aovs.exr" --dup \
+        --ch albedo.R,albedo.G,albedo.B,direct.R,direct.G,direct.B,N.X,N.Y,N.Z,P.X,P.Y,P.Z \
+        --chnames spec.R,spec.G,spec.B,emit.R,emit.G,emit.B,crypto.R,crypto.G,crypto.B,motion.X,motion.Y,motion.Z \
+        --chappend --compression zip -o "$IN"
+    WHAT="$SCENE + 12 channels, float, zip"
+fi
+# Channels of every part (a multi-part file's parts are listed one after another).
+NCH=$(oiiotool --info -v -a "$IN" | sed -n 's/.*channel list: //p' | tr ',' '\n' | grep -c .)
 W=${SIZE%x*}; H=${SIZE#*x}
 say ""
-say "== input: $IN ($SCENE, ${W}x${H}, $NCH channels float, zip, $(du -k "$IN" | cut -f1) KiB)"
+say "== input: $IN ($WHAT; ${W}x${H}, $NCH channels in all parts, $(du -k "$IN" | cut -f1) KiB)"
 "$SSDO" "$IN" --explain >"$OUT/explain.txt" 2>&1 || true
-READ_LIST=$(awk '/channels read:/ {getline; sub(/^ *part [0-9]+: */, ""); print; exit}' "$OUT/explain.txt")
-if [[ -z $READ_LIST ]]; then  # an ssdo without --explain: the scene's own channels are what it reads
-    READ_LIST=$(oiiotool --info -v "$OUT/aovs.exr" | sed -n 's/.*channel list: //p' | head -1)
-fi
+# Every "part N: a, b, c" line under "channels read:".
+READ_LIST=$(awk '/channels read:/ {on = 1; next} on && /^ *part [0-9]+:/ {sub(/^ *part [0-9]+: */, ""); l = l (l ? ", " : "") $0; next}
+                 on {exit} END {print l}' "$OUT/explain.txt")
+[[ -n $READ_LIST ]] || { echo "end_to_end.sh: ssdo --explain did not list the channels read:" >&2; cat "$OUT/explain.txt" >&2; exit 1; }
 NREAD=$(echo "$READ_LIST" | tr ',' '\n' | grep -c .)
 say "channels ssdo's plan reads: $NREAD ($READ_LIST)"
 
