@@ -751,11 +751,11 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
 
     if (s.blur && (cx.M > 1 || s.blur_radius > 0)) {
         int radius = s.blur_radius > 0 ? s.blur_radius : std::max(1, cx.M / 2);
-        geometry_blur(ao, 1, frame, radius, s.blur_depth_tolerance, nthreads);
-        if (!cx.env_constant)
-            geometry_blur(direct, 3, frame, radius, s.blur_depth_tolerance, nthreads);
-        geometry_blur(indirect, 3, frame, radius, s.blur_depth_tolerance, nthreads);
-        geometry_blur(bent, 3, frame, radius, s.blur_depth_tolerance, nthreads);
+        // One pass for every layer (the weights are the geometry's); a constant
+        // environment's direct light is made from the blurred AO below.
+        std::vector<float> no_layer;
+        geometry_blur({{&ao, 1}, {cx.env_constant ? &no_layer : &direct, 3}, {&indirect, 3}, {&bent, 3}}, frame, radius,
+                      s.blur_depth_tolerance, nthreads);
     }
 
     // A constant environment's direct light is AO · L (the blur is linear, so blurring

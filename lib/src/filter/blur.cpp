@@ -8,18 +8,30 @@
 
 namespace ssdo {
 
-void geometry_blur(std::vector<float>& buf, int channels, const Frame& frame, int radius, float depth_tolerance,
+void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, int radius, float depth_tolerance,
                    int nthreads)
 {
-    if (radius <= 0 || buf.empty())
+    if (radius <= 0)
+        return;
+    std::vector<BlurLayer> todo;
+    for (const BlurLayer& l : layers)
+        if (l.buf && !l.buf->empty())
+            todo.push_back(l);
+    if (todo.empty())
         return;
     const int W = frame.width, H = frame.height;
-    std::vector<float> out(buf);
+    std::vector<std::vector<float>> outs;
+    outs.reserve(todo.size());
+    for (const BlurLayer& l : todo)
+        outs.push_back(*l.buf);
     // Normal similarity: a hard gate at cos 25° keeps creases sharp; inside it the weight
     // is the cosine to the 8th power so that slightly tilted neighbours count less.
     const float cos_gate = 0.906f;
+    const int window = (2 * radius + 1) * (2 * radius + 1);
     parallel_for_tiles(W, H, 32, nthreads, [&](const Tile& t) {
-        std::vector<double> acc(static_cast<size_t>(channels));
+        // The weights depend on the geometry only: found once per pixel for every layer.
+        std::vector<size_t> nb(static_cast<size_t>(window));
+        std::vector<double> nw(static_cast<size_t>(window));
         for (int y = t.y0; y < t.y1; ++y)
             for (int x = t.x0; x < t.x1; ++x) {
                 size_t c = size_t(y) * size_t(W) + size_t(x);
@@ -29,7 +41,7 @@ void geometry_blur(std::vector<float>& buf, int channels, const Frame& frame, in
                 const float* nc = &frame.normal[3 * c];
                 float zc = std::fabs(pc[2]);
                 float ztol = depth_tolerance * zc;
-                std::fill(acc.begin(), acc.end(), 0.0);
+                size_t count = 0;
                 double wsum = 0;
                 for (int dy = -radius; dy <= radius; ++dy) {
                     int yy = y + dy;
@@ -51,17 +63,37 @@ void geometry_blur(std::vector<float>& buf, int channels, const Frame& frame, in
                             continue;
                         float c2 = cs * cs, c4 = c2 * c2;
                         double w = double(c4 * c4);
-                        for (int ch = 0; ch < channels; ++ch)
-                            acc[size_t(ch)] += w * double(buf[k * size_t(channels) + size_t(ch)]);
+                        nb[count] = k;
+                        nw[count] = w;
+                        ++count;
                         wsum += w;
                     }
                 }
-                if (wsum > 0)
-                    for (int ch = 0; ch < channels; ++ch)
-                        out[c * size_t(channels) + size_t(ch)] = float(acc[size_t(ch)] / wsum);
+                if (!(wsum > 0))
+                    continue;
+                // Each channel sums its neighbours in window order, in double: the same
+                // sums whichever layers are blurred together.
+                for (size_t li = 0; li < todo.size(); ++li) {
+                    const size_t ch = size_t(todo[li].channels);
+                    const float* src = todo[li].buf->data();
+                    float* dst = outs[li].data();
+                    for (size_t cc = 0; cc < ch; ++cc) {
+                        double acc = 0;
+                        for (size_t m = 0; m < count; ++m)
+                            acc += nw[m] * double(src[nb[m] * ch + cc]);
+                        dst[c * ch + cc] = float(acc / wsum);
+                    }
+                }
             }
     });
-    buf.swap(out);
+    for (size_t li = 0; li < todo.size(); ++li)
+        todo[li].buf->swap(outs[li]);
+}
+
+void geometry_blur(std::vector<float>& buf, int channels, const Frame& frame, int radius, float depth_tolerance,
+                   int nthreads)
+{
+    geometry_blur({BlurLayer{&buf, channels}}, frame, radius, depth_tolerance, nthreads);
 }
 
 }  // namespace ssdo
