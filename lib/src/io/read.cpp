@@ -11,6 +11,7 @@
 #include <ssdo/io.h>
 
 #include "core/guarded.h"
+#include "core/parallel.h"
 #include "io/aov.h"
 #include "io/camera_fit.h"
 #include "io/exr_check.h"
@@ -23,6 +24,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <memory>
 
 namespace ssdo {
@@ -38,6 +40,39 @@ std::string fmt(const char* f, double a)
     char buf[64];
     std::snprintf(buf, sizeof(buf), f, a);
     return buf;
+}
+
+// fn(begin, end) over [0, n) in blocks of `block` items, the blocks spread over every core
+// (core/parallel.h). Each item belongs to one block, so what a pass writes per item does
+// not depend on the thread count; passes that sum or count collect per-block results and
+// combine them in block order (see block_results).
+void for_blocks(size_t n, const std::function<void(size_t, size_t)>& fn, size_t block = size_t(1) << 14)
+{
+    if (n == 0)
+        return;
+    block = std::max(block, n / (size_t(1) << 24) + 1);  // the block count fits an int
+    const size_t nb = (n + block - 1) / block;
+    if (nb == 1)
+        return fn(0, n);
+    parallel_for_tiles(int(nb), 1, 1, 0,
+                       [&](const Tile& t) { fn(size_t(t.x0) * block, std::min(n, size_t(t.x1) * block)); });
+}
+
+constexpr size_t kBlock = size_t(1) << 14;  // pixels per block of the passes below
+
+// One T per block of for_blocks' blocks, in block order: fn(begin, end, T&) fills it.
+template <class T, class F>
+std::vector<T> block_results(size_t n, size_t block, F fn)
+{
+    const size_t nb = n ? (n + block - 1) / block : 0;
+    std::vector<T> out(nb);
+    for_blocks(
+        nb, [&](size_t b0, size_t b1) {
+            for (size_t b = b0; b < b1; ++b)
+                fn(b * block, std::min(n, (b + 1) * block), out[b]);
+        },
+        1);
+    return out;
 }
 
 std::string pct(size_t n, size_t total) { return fmt("%.1f%%", total ? 100.0 * double(n) / double(total) : 0.0); }
@@ -117,24 +152,51 @@ std::string observed_sky(const Raw& raw, const io::Mapping& map, size_t npix)
         if (n)
             s += (s.empty() ? "" : ", ") + what + " on " + std::to_string(n) + " px";
     };
+    // Pixels whose 3 components are all 0, counted per block.
+    auto zero3 = [&](const std::vector<float>& v) {
+        size_t n = 0;
+        for (size_t c : block_results<size_t>(npix, kBlock, [&](size_t b, size_t e, size_t& z) {
+                 for (size_t i = b; i < e; ++i)
+                     z += (v[3 * i] == 0 && v[3 * i + 1] == 0 && v[3 * i + 2] == 0) ? 1 : 0;
+             }))
+            n += c;
+        return n;
+    };
     if (map[Role::Depth].found) {
         const auto& z = raw.data[int(Role::Depth)];
+        struct Count {
+            size_t big = 0, inf = 0, zero = 0, nan = 0;
+            float first_big = 0, big_value = 0;  // the block's first and last value >= 1e10
+            bool big_same = true;                // all of the block's values >= 1e10 are equal
+        };
+        const std::vector<Count> blocks = block_results<Count>(npix, kBlock, [&](size_t b, size_t e, Count& c) {
+            for (size_t i = b; i < e; ++i) {
+                const float v = z[i];
+                if (std::isnan(v))
+                    ++c.nan;
+                else if (std::isinf(v))
+                    ++c.inf;
+                else if (v == 0)
+                    ++c.zero;
+                else if (std::fabs(v) >= 1e10f) {
+                    if (c.big && v != c.big_value)
+                        c.big_same = false;
+                    if (!c.big)
+                        c.first_big = v;
+                    c.big_value = v, ++c.big;
+                }
+            }
+        });
         size_t big = 0, inf = 0, zero = 0, nan = 0;
         float big_value = 0;
         bool big_same = true;
-        for (size_t i = 0; i < npix; ++i) {
-            const float v = z[i];
-            if (std::isnan(v))
-                ++nan;
-            else if (std::isinf(v))
-                ++inf;
-            else if (v == 0)
-                ++zero;
-            else if (std::fabs(v) >= 1e10f) {
-                if (big && v != big_value)
+        for (const Count& c : blocks) {  // in pixel order, as one pass over the image would
+            if (c.big) {
+                if (!c.big_same || (big && c.first_big != big_value))
                     big_same = false;
-                big_value = v, ++big;
+                big_value = c.big_value;
             }
+            big += c.big, inf += c.inf, zero += c.zero, nan += c.nan;
         }
         const std::string& ch = map[Role::Depth].channel_names[0];
         add(ch + (big_same ? " = " + fmt("%g", big_value) : " >= 1e10"), big);
@@ -142,25 +204,18 @@ std::string observed_sky(const Raw& raw, const io::Mapping& map, size_t npix)
         add(ch + " = 0", zero);
         add(ch + " = NaN", nan);
     }
-    if (map[Role::Normal].found) {
-        const auto& n = raw.data[int(Role::Normal)];
-        size_t zero = 0;
-        for (size_t i = 0; i < npix; ++i)
-            zero += (n[3 * i] == 0 && n[3 * i + 1] == 0 && n[3 * i + 2] == 0) ? 1 : 0;
-        add("zero normal", zero);
-    }
-    if (map[Role::Position].found) {
-        const auto& p = raw.data[int(Role::Position)];
-        size_t zero = 0;
-        for (size_t i = 0; i < npix; ++i)
-            zero += (p[3 * i] == 0 && p[3 * i + 1] == 0 && p[3 * i + 2] == 0) ? 1 : 0;
-        add("position 0", zero);
-    }
+    if (map[Role::Normal].found)
+        add("zero normal", zero3(raw.data[int(Role::Normal)]));
+    if (map[Role::Position].found)
+        add("position 0", zero3(raw.data[int(Role::Position)]));
     if (map[Role::Alpha].found) {
         const auto& a = raw.data[int(Role::Alpha)];
         size_t zero = 0;
-        for (size_t i = 0; i < npix; ++i)
-            zero += !(a[i] > 0) ? 1 : 0;
+        for (size_t c : block_results<size_t>(npix, kBlock, [&](size_t b, size_t e, size_t& n) {
+                 for (size_t i = b; i < e; ++i)
+                     n += !(a[i] > 0) ? 1 : 0;
+             }))
+            zero += c;
         add("alpha 0", zero);
     }
     return s.empty() ? std::string("no background markers (every pixel is a surface)") : s;
@@ -308,7 +363,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
 
     // ---- pixels: only the mapped channels, in contiguous runs per part ------------------
     // Read in strips of rows through a small scratch buffer, never the whole window at once.
-    // Before any window-sized buffer exists, the last strip of every run is read: a file
+    // Before any window-sized buffer exists, the last strip of every read is done: a file
     // that declares a huge window but holds a few rows (a truncated or lying file) fails on
     // its missing data, not by allocating gigabytes for rows that are not there.
     struct Run {
@@ -339,6 +394,32 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             rep.channels_read.back() += (rep.channels_read.back().back() == ':' ? " " : ", ") +
                                         parts[runs[k].part].channels[size_t(c)];
     }
+    // The reads. OpenEXR decompresses a whole chunk (16 or 32 scanlines, or a tile) with
+    // every channel in it whichever channels are asked for, so each separate read of a part
+    // decodes the part again (two runs cost two decodes: most of read_frame's time). Runs of
+    // a part are read in one call over their span when the unused channels in between are
+    // no more than the used ones: those only pass through the strip scratch (a few rows),
+    // never into a window-sized buffer, so the peak memory hardly moves. Runs further apart
+    // stay separate calls, made strip by strip one after the other, where OpenEXR's line
+    // buffers still hold the decoded chunks for the second call.
+    struct Read {
+        size_t part;
+        int first, last;  // channels [first, last)
+        size_t run;       // its first run: the channels a failed read is reported under
+        int used;         // channels of its runs
+    };
+    std::vector<Read> reads;
+    for (size_t k = 0; k < runs.size(); ++k) {
+        const Run& r = runs[k];
+        const int used = r.last - r.first;
+        if (!reads.empty() && reads.back().part == r.part &&
+            r.last - reads.back().first <= 2 * (reads.back().used + used)) {
+            reads.back().last = r.last;
+            reads.back().used += used;
+        } else {
+            reads.push_back({r.part, r.first, r.last, k, used});
+        }
+    }
     // Strips: whole tile rows for tiled parts, ~64 rows (a multiple of every EXR scanline
     // block) for scanline ones, fewer for very wide windows.
     auto strip_rows = [&](const OIIO::ImageSpec& sp) {
@@ -348,58 +429,71 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         return budget;
     };
     std::vector<float> scratch;
-    auto read_rows = [&](const Run& run, int r0, int r1) {
-        const OIIO::ImageSpec& sp = specs[run.part];
-        const int nc = run.last - run.first;
+    auto read_rows = [&](const Read& rd, int r0, int r1) {
+        const OIIO::ImageSpec& sp = specs[rd.part];
+        const int nc = rd.last - rd.first;
         scratch.resize(size_t(r1 - r0) * size_t(W) * size_t(nc));
         bool ok;
         if (sp.tile_width > 0)
-            ok = in->read_tiles(int(run.part), 0, sp.x, sp.x + sp.width, sp.y + r0, sp.y + r1, sp.z,
-                                sp.z + std::max(1, sp.depth), run.first, run.last, OIIO::TypeFloat, scratch.data());
+            ok = in->read_tiles(int(rd.part), 0, sp.x, sp.x + sp.width, sp.y + r0, sp.y + r1, sp.z,
+                                sp.z + std::max(1, sp.depth), rd.first, rd.last, OIIO::TypeFloat, scratch.data());
         else
-            ok = in->read_scanlines(int(run.part), 0, sp.y + r0, sp.y + r1, sp.z, run.first, run.last, OIIO::TypeFloat,
+            ok = in->read_scanlines(int(rd.part), 0, sp.y + r0, sp.y + r1, sp.z, rd.first, rd.last, OIIO::TypeFloat,
                                     scratch.data());
-        if (!ok || in->has_error())
+        if (!ok || in->has_error()) {
+            const Run& run = runs[rd.run];
             return Status::Error(path + ": part " + parts[run.part].label() + ": reading channels " +
                                  parts[run.part].channels[size_t(run.first)] + " .. " +
                                  parts[run.part].channels[size_t(run.last - 1)] + " (rows " + std::to_string(r0) +
                                  ".." + std::to_string(r1 - 1) + ") failed: " + oiio_error(in.get()));
+        }
         return Status::OK();
     };
-    for (const Run& run : runs) {
-        const int rows = strip_rows(specs[run.part]);
+    for (const Read& rd : reads) {
+        const int rows = strip_rows(specs[rd.part]);
         const int last0 = ((H - 1) / rows) * rows;
-        if (Status s = read_rows(run, last0, H); !s)
+        if (Status s = read_rows(rd, last0, H); !s)
             return s;
     }
     Raw raw;
     for (const io::RoleMatch& r : map.roles)
         if (r.found)
             raw.data[int(r.role)].assign(npix * size_t(ncomp(r.role)), 0.0f);
-    for (const Run& run : runs) {
-        const int rows = strip_rows(specs[run.part]);
-        const int nc = run.last - run.first;
+    for (size_t g0 = 0; g0 < reads.size();) {
+        size_t g1 = g0;  // reads [g0, g1) are this part's
+        while (g1 < reads.size() && reads[g1].part == reads[g0].part)
+            ++g1;
+        const size_t part = reads[g0].part;
+        const int rows = strip_rows(specs[part]);
         for (int r0 = 0; r0 < H; r0 += rows) {
             const int r1 = std::min(H, r0 + rows);
-            if (Status s = read_rows(run, r0, r1); !s)
-                return s;
-            const size_t base = size_t(r0) * size_t(W), n = size_t(r1 - r0) * size_t(W);
-            for (const io::RoleMatch& r : map.roles) {
-                if (!r.found || r.part != int(run.part))
-                    continue;
-                std::vector<float>& dst = raw.data[int(r.role)];
-                const int k = ncomp(r.role);
-                for (int c = 0; c < k; ++c) {
-                    const int ci = r.channel_index[size_t(c)];
-                    if (ci < run.first || ci >= run.last)
-                        continue;
-                    const float* src = scratch.data() + (ci - run.first);
-                    float* d = dst.data() + base * size_t(k) + size_t(c);
-                    for (size_t i = 0; i < n; ++i)
-                        d[i * size_t(k)] = src[i * size_t(nc)];
-                }
+            for (size_t g = g0; g < g1; ++g) {
+                const Read& rd = reads[g];
+                if (Status s = read_rows(rd, r0, r1); !s)
+                    return s;
+                const size_t nc = size_t(rd.last - rd.first);
+                const size_t base = size_t(r0) * size_t(W), n = size_t(r1 - r0) * size_t(W);
+                // Scratch (nc channels per pixel) → the roles' buffers, spread over the cores.
+                for_blocks(n, [&](size_t b, size_t e) {
+                    for (const io::RoleMatch& r : map.roles) {
+                        if (!r.found || r.part != int(part))
+                            continue;
+                        std::vector<float>& dst = raw.data[int(r.role)];
+                        const size_t k = size_t(ncomp(r.role));
+                        for (size_t c = 0; c < k; ++c) {
+                            const int ci = r.channel_index[c];
+                            if (ci < rd.first || ci >= rd.last)
+                                continue;
+                            const float* src = scratch.data() + (ci - rd.first);
+                            float* d = dst.data() + base * k + c;
+                            for (size_t i = b; i < e; ++i)
+                                d[i * k] = src[i * nc];
+                        }
+                    }
+                });
             }
         }
+        g0 = g1;
     }
     std::vector<float>().swap(scratch);
     in->close();
@@ -409,9 +503,11 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     std::vector<std::uint8_t> valid(npix, 1);
     if (map[Role::Alpha].found) {
         const auto& a = raw.data[int(Role::Alpha)];
-        for (size_t i = 0; i < npix; ++i)
-            if (!(a[i] > 0))
-                valid[i] = 0;
+        for_blocks(npix, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i)
+                if (!(a[i] > 0))
+                    valid[i] = 0;
+        });
     }
 
     // ---- normals: encoding ------------------------------------------------------------------
@@ -420,22 +516,28 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     {
         // Unit normals stored signed have |c| = 1; stored as c = n/2 + 1/2 they have all
         // components in [0, 1] and |2c − 1| = 1. A handful of pixels cannot tell; thousands can.
+        struct Fits {
+            size_t n = 0, fits_signed = 0, fits_unit01 = 0;
+        };
         size_t n = 0, fits_signed = 0, fits_unit01 = 0;
-        for (size_t i = 0; i < npix; ++i) {
-            const float* c = &Nraw[3 * i];
-            if (!valid[i] || !std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(c[2]))
-                continue;
-            if (c[0] == 0 && c[1] == 0 && c[2] == 0)
-                continue;
-            ++n;
-            const double ls = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
-            fits_signed += std::fabs(ls - 1) < 0.05 ? 1 : 0;
-            const double u[3] = {2.0 * c[0] - 1, 2.0 * c[1] - 1, 2.0 * c[2] - 1};
-            const bool in01 = c[0] >= -1e-3f && c[1] >= -1e-3f && c[2] >= -1e-3f && c[0] <= 1.001f &&
-                              c[1] <= 1.001f && c[2] <= 1.001f;
-            const double lu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-            fits_unit01 += (in01 && std::fabs(lu - 1) < 0.05) ? 1 : 0;
-        }
+        for (const Fits& f : block_results<Fits>(npix, kBlock, [&](size_t b, size_t e, Fits& f) {
+                 for (size_t i = b; i < e; ++i) {
+                     const float* c = &Nraw[3 * i];
+                     if (!valid[i] || !std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(c[2]))
+                         continue;
+                     if (c[0] == 0 && c[1] == 0 && c[2] == 0)
+                         continue;
+                     ++f.n;
+                     const double ls = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
+                     f.fits_signed += std::fabs(ls - 1) < 0.05 ? 1 : 0;
+                     const double u[3] = {2.0 * c[0] - 1, 2.0 * c[1] - 1, 2.0 * c[2] - 1};
+                     const bool in01 = c[0] >= -1e-3f && c[1] >= -1e-3f && c[2] >= -1e-3f && c[0] <= 1.001f &&
+                                       c[1] <= 1.001f && c[2] <= 1.001f;
+                     const double lu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+                     f.fits_unit01 += (in01 && std::fabs(lu - 1) < 0.05) ? 1 : 0;
+                 }
+             }))
+            n += f.n, fits_signed += f.fits_signed, fits_unit01 += f.fits_unit01;
         const std::string ch = nm.channel_names[0];
         if (n >= 16 && !nm.encoding_explicit) {
             if (nm.encoding == Encoding::Raw && fits_unit01 >= 0.9 * double(n) && fits_signed < 0.5 * double(n)) {
@@ -455,22 +557,25 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             rep.notes.push_back("warning: normal " + ch + ": only " + pct(fits, n) +
                                 " of the foreground normals have unit length in the " +
                                 (nm.encoding == Encoding::Unit01 ? "unit01" : "signed") + " encoding");
-        for (size_t i = 0; i < npix; ++i) {
-            float* c = &Nraw[3 * i];
-            // A zero normal marks background (design.md); so does one too short to have a
-            // direction (denormals), which a renormalising transform would otherwise turn
-            // into a unit vector. In 0..1 storage black is background: c = 0 encodes no
-            // unit vector.
-            const double len = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
-            if (!(len > 1e-6)) {
-                if (std::isfinite(len))
-                    c[0] = c[1] = c[2] = 0;
-                continue;
+        const bool unit01 = nm.encoding == Encoding::Unit01;
+        for_blocks(npix, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i) {
+                float* c = &Nraw[3 * i];
+                // A zero normal marks background (design.md); so does one too short to have a
+                // direction (denormals), which a renormalising transform would otherwise turn
+                // into a unit vector. In 0..1 storage black is background: c = 0 encodes no
+                // unit vector.
+                const double len = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
+                if (!(len > 1e-6)) {
+                    if (std::isfinite(len))
+                        c[0] = c[1] = c[2] = 0;
+                    continue;
+                }
+                if (unit01)
+                    for (int k = 0; k < 3; ++k)
+                        c[k] = 2.0f * c[k] - 1.0f;
             }
-            if (nm.encoding == Encoding::Unit01)
-                for (int k = 0; k < 3; ++k)
-                    c[k] = 2.0f * c[k] - 1.0f;
-        }
+        });
     }
 
     // ---- depth: encoding, sign, ramps -------------------------------------------------------
@@ -480,6 +585,12 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     if (dm.found) {
         std::vector<float>& z = raw.data[int(Role::Depth)];
         const std::string ch = dm.channel_names[0];
+        auto each_depth = [&](auto op) {  // op(value&) on every depth value, on every core
+            for_blocks(npix, [&](size_t b, size_t e) {
+                for (size_t i = b; i < e; ++i)
+                    op(z[i]);
+            });
+        };
         if (dm.encoding == Encoding::Ramp && !dm.ramp_known) {
             depth_usable = false;
             depth_problem = ch + " is a normalised 0..1 depth ramp (" + dm.note +
@@ -487,24 +598,25 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                             ":ramp=D0,D1 (the depth at value 0 and at value 1; V-Ray: Depth black, Depth white)";
         } else {
             if (dm.encoding == Encoding::Negated)
-                for (float& v : z)
-                    v = -v;
+                each_depth([](float& v) { v = -v; });
             else if (dm.encoding == Encoding::Ramp)
-                for (float& v : z)
-                    v = float(dm.ramp[0] + double(v) * (dm.ramp[1] - dm.ramp[0]));
+                each_depth([r0 = dm.ramp[0], r1 = dm.ramp[1]](float& v) { v = float(r0 + double(v) * (r1 - r0)); });
             // A depth is positive in front of the camera; a channel that is negative there is
             // the camera-space z of a −z-forward camera (Karma's Pz), positive where the
             // preset expected negative is Mantra's. Sky values (±inf, |z| ≥ 1e10, 0) do not vote.
             size_t neg = 0, pos = 0;
-            for (size_t i = 0; i < npix; ++i) {
-                const float v = z[i];
-                if (!valid[i] || !std::isfinite(v) || v == 0 || std::fabs(v) >= 1e10f)
-                    continue;
-                (v < 0 ? neg : pos)++;
-            }
+            for (const auto& c : block_results<std::pair<size_t, size_t>>(
+                     npix, kBlock, [&](size_t b, size_t e, std::pair<size_t, size_t>& np) {
+                         for (size_t i = b; i < e; ++i) {
+                             const float v = z[i];
+                             if (!valid[i] || !std::isfinite(v) || v == 0 || std::fabs(v) >= 1e10f)
+                                 continue;
+                             (v < 0 ? np.first : np.second)++;
+                         }
+                     }))
+                neg += c.first, pos += c.second;
             if (!dm.encoding_explicit && neg > 0 && double(neg) >= 0.9 * double(neg + pos)) {
-                for (float& v : z)
-                    v = -v;
+                each_depth([](float& v) { v = -v; });
                 const bool undo = dm.encoding == Encoding::Negated;
                 dm.encoding = undo ? Encoding::Raw : Encoding::Negated;
                 rep.notes.push_back("depth " + ch + ": " + pct(neg, neg + pos) + " of the values are " +
@@ -514,17 +626,24 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                                     " (say --aov depth=:raw or :neg to decide)");
             }
             if (dm.space == Space::InvZ)
-                for (float& v : z)
-                    v = v == 0 ? INFINITY : 1.0f / v;
+                each_depth([](float& v) { v = v == 0 ? INFINITY : 1.0f / v; });
             // A normalised ramp (0..1, no sky value: VRayZDepth saved raw, a "depth" pass
             // remapped for display) would be read as a set a fraction of a unit deep.
             if (dm.encoding == Encoding::Raw && !dm.encoding_explicit && dm.space != Space::InvZ) {
+                // Per block (a block stops at its first value outside [0, 1]); only a pass
+                // with all values in [0, 1] uses any_pos, and then every block saw all of its.
                 bool all01 = true, any_pos = false;
-                for (size_t i = 0; i < npix && all01; ++i) {
-                    const float v = z[i];
-                    all01 = std::isfinite(v) && v >= 0 && v <= 1;
-                    any_pos = any_pos || v > 0;
-                }
+                for (const auto& c : block_results<std::pair<bool, bool>>(
+                         npix, kBlock, [&](size_t b, size_t e, std::pair<bool, bool>& r) {
+                             bool a = true, p = false;
+                             for (size_t i = b; i < e && a; ++i) {
+                                 const float v = z[i];
+                                 a = std::isfinite(v) && v >= 0 && v <= 1;
+                                 p = p || v > 0;
+                             }
+                             r = {a, p};
+                         }))
+                    all01 = all01 && c.first, any_pos = any_pos || c.second;
                 if (all01 && any_pos) {
                     depth_usable = false;
                     depth_problem = "every value of " + ch +
@@ -543,18 +662,24 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             rep.notes.push_back("depth " + depth_problem + "; not used (positions come from " +
                                 map[Role::Position].channel_names[0] + ")");
         } else {
-            for (size_t i = 0; i < npix; ++i)
-                if (!(z[i] > 0 && z[i] < 1e10f))  // sky rules of design.md; NaN fails too
-                    valid[i] = 0;
+            for_blocks(npix, [&](size_t b, size_t e) {
+                for (size_t i = b; i < e; ++i)
+                    if (!(z[i] > 0 && z[i] < 1e10f))  // sky rules of design.md; NaN fails too
+                        valid[i] = 0;
+            });
         }
     }
     fill_roles();  // the encodings the data checks settled on
 
     // ---- positions in a camera space: ssdo's right away -------------------------------------
     io::RoleMatch& pm = map[Role::Position];
-    if (pm.found && pm.space == Space::CameraLH)
-        for (size_t i = 0; i < npix; ++i)
-            raw.data[int(Role::Position)][3 * i + 2] *= -1.0f;
+    if (pm.found && pm.space == Space::CameraLH) {
+        float* P = raw.data[int(Role::Position)].data();
+        for_blocks(npix, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i)
+                P[3 * i + 2] *= -1.0f;
+        });
+    }
     const bool world_pos = pm.found && pm.space == Space::World;
     const bool camera_pos = pm.found && !world_pos;
     const std::vector<float>* Praw = pm.found ? &raw.data[int(Role::Position)] : nullptr;
@@ -565,14 +690,22 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     // Foreground pixels with positions, seen at their pixel centres: the samples for
     // fitting / checking the camera. Streamed, not stored: at 4K a vector of every pixel's
     // correspondence would cost more than the frame itself.
-    auto is_fg = [&](size_t i) {
-        const float* p = &(*Praw)[3 * i];
-        if (!valid[i] || !std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
-            return false;
-        if (p[0] == 0 && p[1] == 0 && p[2] == 0)  // renderers write P = 0 for the background
-            return false;
-        return has_normal(i);
-    };
+    // Decided once, as a mask: nothing it depends on (valid, the raw positions and normals)
+    // changes while it is used below.
+    std::vector<std::uint8_t> fg_mask;
+    if (pm.found) {
+        fg_mask.resize(npix);
+        for_blocks(npix, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i) {
+                const float* p = &(*Praw)[3 * i];
+                bool fg = valid[i] && std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+                if (fg && p[0] == 0 && p[1] == 0 && p[2] == 0)  // renderers write P = 0 for the background
+                    fg = false;
+                fg_mask[i] = fg && has_normal(i);
+            }
+        });
+    }
+    auto is_fg = [&](size_t i) { return fg_mask[i] != 0; };
     auto correspondence = [&](size_t i) {
         io::Correspondence c;
         for (int k = 0; k < 3; ++k)
@@ -583,8 +716,11 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     };
     size_t nfg = 0;
     if (pm.found)
-        for (size_t i = 0; i < npix; ++i)
-            nfg += is_fg(i) ? 1 : 0;
+        for (size_t c : block_results<size_t>(npix, kBlock, [&](size_t b, size_t e, size_t& n) {
+                 for (size_t i = b; i < e; ++i)
+                     n += fg_mask[i];
+             }))
+            nfg += c;
     // A few thousand well-spread samples pin the 11 unknowns down.
     auto subsample = [&](size_t target) {
         std::vector<io::Correspondence> s;
@@ -599,25 +735,40 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     };
     // The error reported is over every foreground pixel. World positions go through the
     // whole camera, camera-space ones through its projection only.
+    // The per-pixel errors are computed on every core a band of pixels at a time, then
+    // summed in pixel order: the mean has the same bits as one pass would give.
     auto full_error = [&](const Camera& c, double& mean, double& mx) {
         double sum = 0;
         size_t n = 0;
         mean = mx = -1;
-        for (size_t i = 0; i < npix; ++i) {
-            if (!is_fg(i))
-                continue;
-            const io::Correspondence p = correspondence(i);
-            double e;
-            if (world_pos) {
-                e = io::reprojection_distance(c, p.X, p.u, p.v);
-            } else {
-                const float q[3] = {float(p.X[0]), float(p.X[1]), float(p.X[2])};
-                float u, v;
-                e = c.project(q, u, v) ? std::hypot(double(u) - p.u, double(v) - p.v) : -1;
+        const size_t band = std::min(npix, size_t(1) << 18);
+        std::vector<double> err(band);
+        for (size_t b0 = 0; b0 < npix; b0 += band) {
+            const size_t b1 = std::min(npix, b0 + band);
+            for_blocks(b1 - b0, [&](size_t b, size_t e) {
+                for (size_t i = b0 + b; i < b0 + e; ++i) {
+                    if (!is_fg(i))
+                        continue;
+                    const io::Correspondence p = correspondence(i);
+                    double d;
+                    if (world_pos) {
+                        d = io::reprojection_distance(c, p.X, p.u, p.v);
+                    } else {
+                        const float q[3] = {float(p.X[0]), float(p.X[1]), float(p.X[2])};
+                        float u, v;
+                        d = c.project(q, u, v) ? std::hypot(double(u) - p.u, double(v) - p.v) : -1;
+                    }
+                    if (d < 0)
+                        d = 1e30;  // behind the camera: as wrong as it gets
+                    err[i - b0] = d;
+                }
+            });
+            for (size_t i = b0; i < b1; ++i) {
+                if (!is_fg(i))
+                    continue;
+                const double e = err[i - b0];
+                sum += e, mx = std::max(mx, e), ++n;
             }
-            if (e < 0)
-                e = 1e30;  // behind the camera: as wrong as it gets
-            sum += e, mx = std::max(mx, e), ++n;
         }
         if (n)
             mean = sum / double(n);
@@ -828,30 +979,39 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     rep.camera_source = cam.source;
 
     // ---- to camera space -------------------------------------------------------------------
+    // The reprojection error (reported below) needs the positions as the file has them, so
+    // it is measured first; then they become the frame's camera-space positions in place,
+    // without a second window-sized buffer.
+    double reproj_mean = -1, reproj_max = -1;
+    const bool reproj = pm.found && nfg > 0;
+    if (reproj)
+        full_error(cam, reproj_mean, reproj_max);
     Frame f;
     f.width = W, f.height = H;
     f.origin_x = ox, f.origin_y = oy;
     f.camera = cam;
-    f.position.resize(3 * npix);
     f.normal.resize(3 * npix);
     const bool ortho = cam.projection == Camera::Projection::Orthographic;
     if (pm.found) {
-        const auto& P = *Praw;
+        std::vector<float>& P = raw.data[int(Role::Position)];
         if (world_pos) {
             // Camera-relative in double: a set 1e6 units from the origin keeps its precision.
-            for (size_t i = 0; i < npix; ++i) {
-                const double w[3] = {P[3 * i], P[3 * i + 1], P[3 * i + 2]};
-                cam.world_to_camera_point(w, &f.position[3 * i]);
-            }
-        } else {
-            f.position = P;
+            for_blocks(npix, [&](size_t b, size_t e) {
+                for (size_t i = b; i < e; ++i) {
+                    const double w[3] = {P[3 * i], P[3 * i + 1], P[3 * i + 2]};
+                    cam.world_to_camera_point(w, &P[3 * i]);
+                }
+            });
         }
+        f.position = std::move(P);
+        Praw = nullptr;  // from here on the positions are f.position, in camera space
     } else {
+        f.position.resize(3 * npix);
         const auto& Z = raw.data[int(Role::Depth)];
         const bool ray = dm.space == Space::Ray;
-        for (int y = 0; y < H; ++y)
-            for (int x = 0; x < W; ++x) {
-                const size_t i = size_t(y) * size_t(W) + size_t(x);
+        for_blocks(npix, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i) {
+                const int x = int(i % size_t(W)), y = int(i / size_t(W));
                 float* p = &f.position[3 * i];
                 if (!valid[i]) {
                     p[0] = p[1] = 0, p[2] = std::nanf("");
@@ -866,20 +1026,23 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                 }
                 cam.unproject_planar(px, py, d, p);
             }
+        });
     }
     auto normals_to_camera = [&](Space space) {
-        for (size_t i = 0; i < npix; ++i) {
-            const float* c = &Nraw[3 * i];
-            float* n = &f.normal[3 * i];
-            if (space == Space::World) {
-                const double w[3] = {c[0], c[1], c[2]};
-                cam.world_to_camera_dir(w, n);
-                if (!(c[0] != 0 || c[1] != 0 || c[2] != 0))
-                    n[0] = n[1] = n[2] = 0;
-            } else {
-                n[0] = c[0], n[1] = c[1], n[2] = space == Space::CameraLH ? -c[2] : c[2];
+        for_blocks(npix, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i) {
+                const float* c = &Nraw[3 * i];
+                float* n = &f.normal[3 * i];
+                if (space == Space::World) {
+                    const double w[3] = {c[0], c[1], c[2]};
+                    cam.world_to_camera_dir(w, n);
+                    if (!(c[0] != 0 || c[1] != 0 || c[2] != 0))
+                        n[0] = n[1] = n[2] = 0;
+                } else {
+                    n[0] = c[0], n[1] = c[1], n[2] = space == Space::CameraLH ? -c[2] : c[2];
+                }
             }
-        }
+        });
     };
     normals_to_camera(nm.space);
 
@@ -890,76 +1053,102 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         // normals read as world space) shows as a lower agreement on nearly every pixel —
         // even when the camera is turned only a little from the world axes, where the mean
         // alone hardly moves.
-        std::vector<std::array<double, 3>> geo;   // camera-space geometric normal, facing the camera
-        std::vector<size_t> at;                   // its pixel
-        for (int y = 0; y + 1 < H; ++y)
-            for (int x = 0; x + 1 < W; ++x) {
-                const size_t i = size_t(y) * size_t(W) + size_t(x), r = i + 1, d = i + size_t(W);
-                if (!valid[i] || !valid[r] || !valid[d] || !has_normal(i))
-                    continue;
-                const float *p = &f.position[3 * i], *pr = &f.position[3 * r], *pd = &f.position[3 * d];
-                const double dz = std::fabs(double(p[2]));
-                if (!(dz > 0) || std::fabs(pr[2] - p[2]) > 0.05 * dz || std::fabs(pd[2] - p[2]) > 0.05 * dz)
-                    continue;
-                const double a[3] = {pd[0] - p[0], pd[1] - p[1], pd[2] - p[2]};
-                const double b[3] = {pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]};
-                std::array<double, 3> g = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                                           a[0] * b[1] - a[1] * b[0]};
-                const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-                if (!(gl > 0) || !std::isfinite(gl))
-                    continue;
-                // The geometric normal is turned to face the camera; the AOV's is not: turning
-                // it too would make a z-flipped reading of a frontal surface look right.
-                const double view[3] = {ortho ? 0.0 : -p[0], ortho ? 0.0 : -p[1], ortho ? 1.0 : -double(p[2])};
-                const double gs = (g[0] * view[0] + g[1] * view[1] + g[2] * view[2]) < 0 ? -1 : 1;
-                for (double& v : g)
-                    v *= gs / gl;
-                geo.push_back(g);
-                at.push_back(i);
+        //
+        // Streamed, not stored (a vector of every pixel's geometric normal would cost more
+        // than the positions): rows are done on every core a band at a time, each kept
+        // pixel's cosines under the declared space and the alternatives held for its band
+        // only, then summed in pixel order, so that the means have the bits of one pass.
+        Space alts[3];
+        int nalt = 0;
+        for (Space sp : {Space::World, Space::Camera, Space::CameraLH})
+            if (!(sp == nm.space || (sp == Space::World && !pose_known)))
+                alts[nalt++] = sp;
+        // The cosine between the geometric normal g and the AOV's normal at pixel i read in
+        // `space` (-1 for a zero-length normal).
+        auto cosine = [&](Space space, const double g[3], size_t i) {
+            const float* raw_n = &Nraw[3 * i];
+            double n[3];
+            if (space == Space::World) {
+                float t[3];
+                const double w[3] = {raw_n[0], raw_n[1], raw_n[2]};
+                cam.world_to_camera_dir(w, t);
+                n[0] = t[0], n[1] = t[1], n[2] = t[2];
+            } else {
+                n[0] = raw_n[0], n[1] = raw_n[1], n[2] = space == Space::CameraLH ? -raw_n[2] : raw_n[2];
             }
-        auto cosines = [&](Space space) {
-            std::vector<double> c(geo.size(), -1.0);
-            for (size_t k = 0; k < geo.size(); ++k) {
-                const float* raw_n = &Nraw[3 * at[k]];
-                double n[3];
-                if (space == Space::World) {
-                    float t[3];
-                    const double w[3] = {raw_n[0], raw_n[1], raw_n[2]};
-                    cam.world_to_camera_dir(w, t);
-                    n[0] = t[0], n[1] = t[1], n[2] = t[2];
-                } else {
-                    n[0] = raw_n[0], n[1] = raw_n[1], n[2] = space == Space::CameraLH ? -raw_n[2] : raw_n[2];
+            const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            return nl > 0 ? (g[0] * n[0] + g[1] * n[1] + g[2] * n[2]) / nl : -1.0;
+        };
+        struct Cos {
+            double c[4];  // declared space, then alts[0 .. nalt)
+        };
+        size_t count = 0;  // pixels with a geometric normal
+        double sum_declared = 0, sum_alt[3] = {0, 0, 0};
+        size_t wins[3] = {0, 0, 0};
+        const int band = 64;
+        std::vector<std::vector<Cos>> rows(size_t(std::min(band, std::max(0, H - 1))));
+        for (int y0 = 0; y0 + 1 < H; y0 += band) {
+            const int y1 = std::min(H - 1, y0 + band);
+            parallel_for_tiles(1, y1 - y0, 1, 0, [&](const Tile& t) {
+                const int y = y0 + t.y0;
+                std::vector<Cos>& kept = rows[size_t(t.y0)];
+                kept.clear();
+                for (int x = 0; x + 1 < W; ++x) {
+                    const size_t i = size_t(y) * size_t(W) + size_t(x), r = i + 1, d = i + size_t(W);
+                    if (!valid[i] || !valid[r] || !valid[d] || !has_normal(i))
+                        continue;
+                    const float *p = &f.position[3 * i], *pr = &f.position[3 * r], *pd = &f.position[3 * d];
+                    const double dz = std::fabs(double(p[2]));
+                    if (!(dz > 0) || std::fabs(pr[2] - p[2]) > 0.05 * dz || std::fabs(pd[2] - p[2]) > 0.05 * dz)
+                        continue;
+                    const double a[3] = {pd[0] - p[0], pd[1] - p[1], pd[2] - p[2]};
+                    const double b[3] = {pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]};
+                    double g[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+                    const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+                    if (!(gl > 0) || !std::isfinite(gl))
+                        continue;
+                    // The geometric normal is turned to face the camera; the AOV's is not: turning
+                    // it too would make a z-flipped reading of a frontal surface look right.
+                    const double view[3] = {ortho ? 0.0 : -p[0], ortho ? 0.0 : -p[1], ortho ? 1.0 : -double(p[2])};
+                    const double gs = (g[0] * view[0] + g[1] * view[1] + g[2] * view[2]) < 0 ? -1 : 1;
+                    for (double& v : g)
+                        v *= gs / gl;
+                    Cos c;
+                    {
+                        // The declared reading is f.normal already (the same floats: a normal
+                        // with a zero raw value never gets here).
+                        const float* fn = &f.normal[3 * i];
+                        const double n[3] = {fn[0], fn[1], fn[2]};
+                        const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                        c.c[0] = nl > 0 ? (g[0] * n[0] + g[1] * n[1] + g[2] * n[2]) / nl : -1.0;
+                    }
+                    for (int k = 0; k < nalt; ++k)
+                        c.c[k + 1] = cosine(alts[k], g, i);
+                    kept.push_back(c);
                 }
-                const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                if (nl > 0)
-                    c[k] = (geo[k][0] * n[0] + geo[k][1] * n[1] + geo[k][2] * n[2]) / nl;
-            }
-            return c;
-        };
-        auto mean = [](const std::vector<double>& v) {
-            double s = 0;
-            for (double x : v)
-                s += x;
-            return v.empty() ? 0.0 : s / double(v.size());
-        };
-        if (geo.size() >= 32) {
-            const std::vector<double> declared = cosines(nm.space);
-            const double dmean = mean(declared);
+            });
+            for (int y = y0; y < y1; ++y)
+                for (const Cos& c : rows[size_t(y - y0)]) {
+                    ++count;
+                    sum_declared += c.c[0];
+                    for (int k = 0; k < nalt; ++k) {
+                        sum_alt[k] += c.c[k + 1];
+                        wins[k] += c.c[k + 1] > c.c[0] + 1e-6 ? 1 : 0;
+                    }
+                }
+        }
+        std::vector<std::vector<Cos>>().swap(rows);
+        if (count >= 32) {
+            const double dmean = sum_declared / double(count);
             std::string line = "normal check: " + nm.channel_names[0] + " agrees with the surface the positions "
-                               "describe (mean cos " + fmt("%.3f", dmean) + " over " + std::to_string(geo.size()) +
+                               "describe (mean cos " + fmt("%.3f", dmean) + " over " + std::to_string(count) +
                                " px)";
             Space best = nm.space;
             double best_mean = dmean, best_wins = 0;
-            for (Space sp : {Space::World, Space::Camera, Space::CameraLH}) {
-                if (sp == nm.space || (sp == Space::World && !pose_known))
-                    continue;
-                const std::vector<double> alt = cosines(sp);
-                size_t wins = 0;
-                for (size_t k = 0; k < alt.size(); ++k)
-                    wins += alt[k] > declared[k] + 1e-6 ? 1 : 0;
-                const double m = mean(alt), w = double(wins) / double(alt.size());
+            for (int k = 0; k < nalt; ++k) {
+                const double m = sum_alt[k] / double(count), w = double(wins[k]) / double(count);
                 if (m > best_mean + 0.02 && w >= 0.8 && m >= 0.9)
-                    best = sp, best_mean = m, best_wins = w;
+                    best = alts[k], best_mean = m, best_wins = w;
             }
             if (best != nm.space) {
                 const std::string alt = "mean cos " + fmt("%.3f", best_mean) + " read as " + io::space_keyword(best) +
@@ -987,19 +1176,32 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     // ---- data check: which depth kind does the depth channel hold? -------------------------
     if (dm.found && depth_usable && pm.found) {
         const auto& Z = raw.data[int(Role::Depth)];
+        // Maxima per block, then of the blocks: a maximum does not depend on the order (a NaN
+        // never becomes one: std::max keeps the running value against it).
+        struct Err {
+            double planar = 0, ray = 0;
+            size_t n = 0;
+        };
         double err_planar = 0, err_ray = 0;
         size_t n = 0;
-        for (size_t i = 0; i < npix; ++i) {
-            if (!valid[i] || !is_fg(i))
-                continue;
-            const float* p = &f.position[3 * i];
-            const double planar = -double(p[2]);
-            const double ray = ortho ? planar : std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + planar * planar);
-            if (!(planar > 0))
-                continue;
-            err_planar = std::max(err_planar, std::fabs(Z[i] - planar) / planar);
-            err_ray = std::max(err_ray, std::fabs(Z[i] - ray) / ray);
-            ++n;
+        for (const Err& b : block_results<Err>(npix, kBlock, [&](size_t b0, size_t b1, Err& r) {
+                 for (size_t i = b0; i < b1; ++i) {
+                     if (!valid[i] || !is_fg(i))
+                         continue;
+                     const float* p = &f.position[3 * i];
+                     const double planar = -double(p[2]);
+                     const double ray =
+                         ortho ? planar : std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + planar * planar);
+                     if (!(planar > 0))
+                         continue;
+                     r.planar = std::max(r.planar, std::fabs(Z[i] - planar) / planar);
+                     r.ray = std::max(r.ray, std::fabs(Z[i] - ray) / ray);
+                     ++r.n;
+                 }
+             })) {
+            err_planar = std::max(err_planar, b.planar);
+            err_ray = std::max(err_ray, b.ray);
+            n += b.n;
         }
         if (n >= 16) {
             const std::string ch = dm.channel_names[0];
@@ -1022,8 +1224,8 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     }
 
     // ---- reprojection of the position AOV through the camera --------------------------------
-    if (pm.found && nfg > 0) {
-        full_error(cam, rep.reprojection_error_mean, rep.reprojection_error_max);
+    if (reproj) {
+        rep.reprojection_error_mean = reproj_mean, rep.reprojection_error_max = reproj_max;
         if (rep.reprojection_error_mean > opt.max_fit_error_px || rep.reprojection_error_mean < 0)
             rep.notes.push_back("warning: the position AOV does not reproject through this camera (mean " +
                                 fmt("%.3g", rep.reprojection_error_mean) +
@@ -1039,8 +1241,10 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                                     "radiance not available");
             } else {
                 f.direct = std::move(raw.data[int(Role::Direct)]);
-                for (size_t i = 0; i < 3 * npix; ++i)
-                    f.direct[i] *= f.albedo[i];
+                for_blocks(3 * npix, [&](size_t b, size_t e) {
+                    for (size_t i = b; i < e; ++i)
+                        f.direct[i] *= f.albedo[i];
+                });
                 rep.notes.push_back("direct radiance = albedo x albedo-free direct lighting");
             }
         } else {
