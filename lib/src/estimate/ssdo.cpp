@@ -206,7 +206,99 @@ struct Outputs {
     float* bent;      // null without bent normals
 };
 
-void begin_pixel(const Context& cx, int x, int y, PixelState& ps)
+// What a pixel's sample pattern depends on: its place in its M×M block (interleaving)
+// and a per-block rotation about the normal hashed from the block's display coordinates
+// and the seed (a toroidal shift of the azimuth) — fixed along a sequence (no flicker),
+// independent of threads — and its own jitter hash.
+struct PatternParams {
+    int set = 0;         // which of the M² interleaved sets
+    float ca = 1, sa = 0;  // the block's rotation
+    std::uint32_t ph = 0;  // the pixel's jitter hash
+};
+
+inline int floor_mod(int g, int M) { return (g % M + M) % M; }
+inline int floor_div(int g, int M) { return g >= 0 ? g / M : -((-g + M - 1) / M); }
+inline std::uint32_t block_hash(const Context& cx, int bx) { return hash_combine(cx.s.seed, std::uint32_t(bx)); }
+inline std::uint32_t pixel_hash(const Context& cx, int gx) { return hash_combine(cx.s.seed ^ 0x2545f491u, std::uint32_t(gx)); }
+
+inline void block_rotation(std::uint32_t bxh, int by, float& ca, float& sa)
+{
+    const std::uint32_t bh = hash_combine(bxh, std::uint32_t(by));
+    const float angle = 6.28318530717958647692f * hash_to_unit(bh);
+    ca = std::cos(angle), sa = std::sin(angle);
+}
+
+// One pixel's parameters from scratch (display coordinates gx, gy).
+PatternParams pattern_params(const Context& cx, int gx, int gy)
+{
+    PatternParams pp;
+    pp.set = floor_mod(gx, cx.M) + cx.M * floor_mod(gy, cx.M);
+    block_rotation(block_hash(cx, floor_div(gx, cx.M)), floor_div(gy, cx.M), pp.ca, pp.sa);
+    pp.ph = hash_combine(pixel_hash(cx, gx), std::uint32_t(gy));
+    return pp;
+}
+
+// The same for a tile's pixels row by row, with what columns, rows and blocks share
+// found once (the block's sine and cosine once per block, not per pixel): the same
+// functions of the same integers, so the same bits.
+class TilePattern {
+public:
+    TilePattern(const Context& cx, const Tile& t) : cx_(cx), x0_(t.x0)
+    {
+        const int M = cx.M, n = t.x1 - t.x0;
+        col_.resize(size_t(n));
+        for (int i = 0; i < n; ++i) {
+            const int gx = t.x0 + i + cx.frame.origin_x;
+            Column& c = col_[size_t(i)];
+            c.set = floor_mod(gx, M);
+            c.bx = floor_div(gx, M);
+            c.bxh = block_hash(cx, c.bx);
+            c.pxh = pixel_hash(cx, gx);
+        }
+    }
+    // Pixel (x, y) of the tile; rows in any order, each row's pixels in increasing x.
+    PatternParams at(int x, int y)
+    {
+        const int gy = y + cx_.frame.origin_y;
+        if (gy != gy_ || !row_valid_) {
+            gy_ = gy;
+            row_valid_ = true;
+            set_y_ = cx_.M * floor_mod(gy, cx_.M);
+            const int by = floor_div(gy, cx_.M);
+            if (by != by_ || !rot_valid_) {
+                by_ = by;
+                rot_valid_ = true;
+                for (size_t i = 0; i < col_.size(); ++i) {
+                    Column& c = col_[i];
+                    if (i > 0 && c.bx == col_[i - 1].bx)
+                        c.ca = col_[i - 1].ca, c.sa = col_[i - 1].sa;
+                    else
+                        block_rotation(c.bxh, by, c.ca, c.sa);
+                }
+            }
+        }
+        const Column& c = col_[size_t(x - x0_)];
+        PatternParams pp;
+        pp.set = c.set + set_y_;
+        pp.ca = c.ca, pp.sa = c.sa;
+        pp.ph = hash_combine(c.pxh, std::uint32_t(gy));
+        return pp;
+    }
+
+private:
+    struct Column {
+        int set = 0, bx = 0;
+        std::uint32_t bxh = 0, pxh = 0;
+        float ca = 1, sa = 0;
+    };
+    const Context& cx_;
+    int x0_;
+    std::vector<Column> col_;
+    int gy_ = 0, set_y_ = 0, by_ = 0;
+    bool row_valid_ = false, rot_valid_ = false;
+};
+
+void begin_pixel(const Context& cx, int x, int y, const PatternParams& pp, PixelState& ps)
 {
     const Frame& f = cx.frame;
     const size_t i = size_t(y) * size_t(f.width) + size_t(x);
@@ -216,21 +308,9 @@ void begin_pixel(const Context& cx, int x, int y, PixelState& ps)
     ps.N = glm::vec3(f.normal[3 * i], f.normal[3 * i + 1], f.normal[3 * i + 2]);
     glm::vec3 T0, B0;
     orthonormal_basis(ps.N, T0, B0);
-
-    // The pattern depends on the pixel's place in its M×M block (interleaving) and on a
-    // per-block rotation about the normal hashed from the block's display coordinates and
-    // the seed (a toroidal shift of the azimuth): fixed along a sequence (no flicker),
-    // independent of threads.
-    const int gx = x + f.origin_x, gy = y + f.origin_y;
-    const int M = cx.M;
-    const int set = ((gx % M + M) % M) + M * ((gy % M + M) % M);
-    const int bx = gx >= 0 ? gx / M : -((-gx + M - 1) / M);
-    const int by = gy >= 0 ? gy / M : -((-gy + M - 1) / M);
-    const std::uint32_t bh = hash_combine(hash_combine(cx.s.seed, std::uint32_t(bx)), std::uint32_t(by));
-    const float angle = 6.28318530717958647692f * hash_to_unit(bh);
-    const float ca = std::cos(angle), sa = std::sin(angle);
+    const float ca = pp.ca, sa = pp.sa;
     ps.T = ca * T0 + sa * B0, ps.B = ca * B0 - sa * T0;
-    ps.ph = hash_combine(hash_combine(cx.s.seed ^ 0x2545f491u, std::uint32_t(gx)), std::uint32_t(gy));
+    ps.ph = pp.ph;
 
     // The frame in world space, for the environment look-ups: a sample's world direction
     // is then a combination of three vectors (not a matrix product and a normalisation
@@ -243,7 +323,7 @@ void begin_pixel(const Context& cx, int x, int y, PixelState& ps)
         };
         ps.Tw = to_world(ps.T), ps.Bw = to_world(ps.B), ps.Nw = to_world(ps.N);
     }
-    ps.pat = &cx.pattern[size_t(set) * size_t(cx.spp)];
+    ps.pat = &cx.pattern[size_t(pp.set) * size_t(cx.spp)];
 }
 
 // Adds what one direction found: l its local direction, w the same in camera space.
@@ -325,7 +405,7 @@ void end_pixel(const Context& cx, const PixelState& ps, const Outputs& out, Coun
 void estimate_pixel_rays(const Context& cx, int x, int y, const Outputs& out, Counters& cnt)
 {
     PixelState ps;
-    begin_pixel(cx, x, y, ps);
+    begin_pixel(cx, x, y, pattern_params(cx, x + cx.frame.origin_x, y + cx.frame.origin_y), ps);
     for (int k = 0; k < cx.spp; ++k) {
         const glm::vec3& l = ps.pat[k];
         const glm::vec3 w = l.x * ps.T + l.y * ps.B + l.z * ps.N;
@@ -363,6 +443,10 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
     // K a multiple of 4: a direction's points fill whole vectors (the default K = 4: one).
     const bool by_vectors = K % 4 == 0;
     const __m128 vr = _mm_set1_ps(r), vK = _mm_set1_ps(float(K));
+    // K a power of two: x / K and x · (1/K) are both the correctly rounded x·2^−m, the
+    // same float; the product is much cheaper than the division.
+    const bool pow2 = (K & (K - 1)) == 0;
+    const __m128 vinvK = _mm_set1_ps(1.0f / float(K));
 #else
     const bool by_vectors = false;
 #endif
@@ -380,7 +464,8 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
             const __m128 Px = _mm_set1_ps(ps.P.x), Py = _mm_set1_ps(ps.P.y), Pz = _mm_set1_ps(ps.P.z);
             for (int k = 0; k < K; k += 4, p += 4) {
                 const __m128 kf = _mm_setr_ps(float(k), float(k + 1), float(k + 2), float(k + 3));
-                __m128 t = _mm_div_ps(_mm_mul_ps(vr, _mm_add_ps(kf, vj)), vK);
+                const __m128 rk = _mm_mul_ps(vr, _mm_add_ps(kf, vj));
+                __m128 t = pow2 ? _mm_mul_ps(rk, vinvK) : _mm_div_ps(rk, vK);
                 if (k + 4 == K)  // the segment's end: t = r exactly
                     t = _mm_or_ps(_mm_and_ps(cx.last_lane, vr), _mm_andnot_ps(cx.last_lane, t));
                 _mm_store_ps(&c.qx[p], _mm_add_ps(Px, _mm_mul_ps(t, wx)));
@@ -550,6 +635,7 @@ void estimate_tile(const Context& cx, const Tile& t, const Outputs& out, Counter
     // At most three chunks are in flight, so at most three pixels: a ring of four states
     // never reuses one that is still being shaded.
     PixelState ring[4];
+    TilePattern pattern(cx, t);
     Chunk chunks[3]{};  // zeroed: the vector loops read up to 3 points past a chunk's end (ignored)
     int pixels = 0;                  // pixels begun
     int x = t.x0, y = t.y0, j = 0;  // the next chunk starts at direction j of pixel (x, y)
@@ -564,7 +650,7 @@ void estimate_tile(const Context& cx, const Tile& t, const Outputs& out, Counter
                     break;
                 ++x;  // background: AO 1, no light, never estimated
             }
-            begin_pixel(cx, x, y, ring[pixels % 4]);
+            begin_pixel(cx, x, y, pattern.at(x, y), ring[pixels % 4]);
             ++pixels;
         }
         c.slot = (pixels - 1) % 4;
