@@ -1034,10 +1034,14 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                 const float* c = &Nraw[3 * i];
                 float* n = &f.normal[3 * i];
                 if (space == Space::World) {
+                    // A zero normal (background: half the pixels of many renders) stays zero;
+                    // it is not worth a transform.
+                    if (!(c[0] != 0 || c[1] != 0 || c[2] != 0)) {
+                        n[0] = n[1] = n[2] = 0;
+                        continue;
+                    }
                     const double w[3] = {c[0], c[1], c[2]};
                     cam.world_to_camera_dir(w, n);
-                    if (!(c[0] != 0 || c[1] != 0 || c[2] != 0))
-                        n[0] = n[1] = n[2] = 0;
                 } else {
                     n[0] = c[0], n[1] = c[1], n[2] = space == Space::CameraLH ? -c[2] : c[2];
                 }
