@@ -64,9 +64,17 @@ struct DepthTexel {
     float sz, nx, ny, nz, d;
 };
 
+// What the bounce reads of a sender pixel besides its DepthTexel (which holds its S.z and
+// normal, and was just read by the test that found it): the rest of its position and its
+// direct radiance, in one cache line instead of three arrays' lines.
+struct SenderTexel {
+    float sx, sy, r, g, b;
+};
+
 // The texels of a frame, in memory the kernel may back with 2 MiB pages: the tests land
 // all over a radius of ~200 pixels, ~1000 distinct 4 KiB pages a tile, which is more
 // than the TLB holds (each texel load then costs a page walk too).
+template <class T>
 class TexelBuffer {
 public:
     TexelBuffer() = default;
@@ -77,8 +85,8 @@ public:
     {
         release();
         constexpr size_t kHuge = size_t(2) << 20;
-        const size_t bytes = (n * sizeof(DepthTexel) + kHuge - 1) / kHuge * kHuge;
-        p_ = static_cast<DepthTexel*>(std::aligned_alloc(kHuge, bytes));
+        const size_t bytes = (n * sizeof(T) + kHuge - 1) / kHuge * kHuge;
+        p_ = static_cast<T*>(std::aligned_alloc(kHuge, bytes));
         if (!p_)
             throw std::bad_alloc();
 #if defined(MADV_HUGEPAGE)
@@ -90,11 +98,11 @@ public:
         std::free(p_);
         p_ = nullptr;
     }
-    DepthTexel* data() { return p_; }
-    DepthTexel& operator[](size_t i) { return p_[i]; }
+    T* data() { return p_; }
+    T& operator[](size_t i) { return p_[i]; }
 
 private:
-    DepthTexel* p_ = nullptr;
+    T* p_ = nullptr;
 };
 
 // Everything the per-pixel loop reads, resolved once per call.
@@ -116,6 +124,7 @@ struct Context {
     std::vector<glm::vec3> pattern;  // M² interleaved sets × spp local directions (z = normal)
     std::vector<std::uint32_t> jitter_hash;  // hash_u32(k) + φ: direction k's half of hash_combine(ph, k)
     const DepthTexel* texels = nullptr;  // the frame packed for test_point (not with rays)
+    const SenderTexel* senders = nullptr;  // with texels and the bounce
     float cam_to_world[9];  // row-major rotation (+scale) of directions, for env look-ups
     const detail::EnvTable* env_table = nullptr;  // the map pre-filtered to env_solid_angle
     const detail::RayVisibility* rays = nullptr;  // set: ray casts against Occluders (peel.h)
@@ -333,7 +342,8 @@ inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, 
     const Frame& f = cx.frame;
     if (!occluded) {
         ++ps.open;
-        ps.bent += w;
+        if (cx.want_bent)
+            ps.bent += w;
         if (cx.want_direct && !cx.env_constant) {
             // Cosine-weighted sampling (pdf cos θ/π) turns eq. (1)'s
             // Σ ρ/π L_in V cos θ Δω into the mean of L_in·V; ρ is left out
@@ -349,9 +359,16 @@ inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, 
         // pixel's direct radiance. Back-facing senders (cos θ_s ≤ 0) and senders
         // below the receiver's horizon (cos θ_r ≤ 0) give nothing.
         const size_t j = sender;
-        const glm::vec3 S =
-            cx.rays ? hit : glm::vec3(f.position[3 * j], f.position[3 * j + 1], f.position[3 * j + 2]);
-        const glm::vec3 NS(f.normal[3 * j], f.normal[3 * j + 1], f.normal[3 * j + 2]);
+        glm::vec3 S, NS, Ls;
+        if (cx.senders) {  // the same floats, packed (a sender is a valid pixel)
+            const DepthTexel& st = cx.texels[j];
+            const SenderTexel& se = cx.senders[j];
+            S = glm::vec3(se.sx, se.sy, st.sz), NS = glm::vec3(st.nx, st.ny, st.nz), Ls = glm::vec3(se.r, se.g, se.b);
+        } else {
+            S = cx.rays ? hit : glm::vec3(f.position[3 * j], f.position[3 * j + 1], f.position[3 * j + 2]);
+            NS = glm::vec3(f.normal[3 * j], f.normal[3 * j + 1], f.normal[3 * j + 2]);
+            Ls = glm::vec3(f.direct[3 * j], f.direct[3 * j + 1], f.direct[3 * j + 2]);
+        }
         glm::vec3 v = S - ps.P;
         float d2 = glm::dot(v, v);
         float d = std::sqrt(d2);
@@ -371,7 +388,7 @@ inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, 
                     // (a hemisphere of sender radiance) as d → 0, continuous in d.
                     g = cx.spp * cx.sender_area * cos_r * cos_s / (d2 + cx.sender_area / kPi);
                 }
-                ps.ind_sum += g * glm::vec3(f.direct[3 * j], f.direct[3 * j + 1], f.direct[3 * j + 2]);
+                ps.ind_sum += g * Ls;
             }
         }
     }
@@ -516,6 +533,9 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
                         _mm_add_epi64(_mm_unpacklo_epi64(row02, row13), _mm_unpacklo_epi32(ix, zeroi)));
         _mm_store_si128(reinterpret_cast<__m128i*>(&c.idx[p + 2]),
                         _mm_add_epi64(_mm_unpackhi_epi64(row02, row13), _mm_unpackhi_epi32(ix, zeroi)));
+        // Lanes past the chunk's end hold an earlier point's pixel: a harmless prefetch.
+        for (int l = 0; l < 4; ++l)
+            __builtin_prefetch(&cx.texels[size_t(c.idx[p + l])]);
     }
 #else
     for (p = 0; p < c.n; ++p) {
@@ -539,8 +559,10 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
     }
 #endif
     c.on_screen = on & low_bits(c.n);
+#if !SSDO_SSE2
     for (p = 0; p < c.n; ++p)
         __builtin_prefetch(&cx.texels[size_t(c.idx[p])]);
+#endif
 }
 
 // Stage 2: the depth tests; per direction, the first occluded point names the sender,
@@ -595,7 +617,6 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
     c.occluded = occ & c.on_screen;
     const int K = cx.s.line_steps;
     const std::uint64_t per_dir = low_bits(K);
-    const Frame& f = cx.frame;
     for (int d = 0, p = 0; d < c.j1 - c.j0; ++d, p += K) {
         const std::uint64_t bits = (c.occluded >> p) & per_dir;
         if (!bits) {
@@ -607,17 +628,20 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
         ps.tests += std::uint64_t(k + 1);  // the tests a one-at-a-time loop makes: up to the first hit
         const std::int64_t j = c.idx[p + k];
         c.sender[d] = j;
-        if (cx.want_indirect) {
-            __builtin_prefetch(&f.position[3 * size_t(j)]);
-            __builtin_prefetch(&f.normal[3 * size_t(j)]);
-            __builtin_prefetch(&f.direct[3 * size_t(j)]);
-        }
+        if (cx.senders)
+            __builtin_prefetch(&cx.senders[size_t(j)]);
     }
 }
 
 // Stage 3: what each direction found, added in direction order.
 void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
 {
+    if (!cx.want_bent && !cx.want_indirect && (!cx.want_direct || cx.env_constant)) {
+        // Only AO: shade_sample() would just count the open directions.
+        for (int j = c.j0; j < c.j1; ++j)
+            ps.open += c.sender[j - c.j0] < 0;
+        return;
+    }
     const glm::vec3 no_hit(0.0f);
     for (int j = c.j0; j < c.j1; ++j) {
         const std::int64_t s = c.sender[j - c.j0];
@@ -711,7 +735,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     }
 
     Context cx{frame, s, env, false, false, false, false, false, {0, 0, 0}, 0, 0, 0, 0, 0, 0,
-               false, 0, 0, 0, 0, 0, 0, {}, {}, nullptr, {}, nullptr, nullptr};
+               false, 0, 0, 0, 0, 0, 0, {}, {}, nullptr, nullptr, {}, nullptr, nullptr};
     cx.want_ao = (s.effects & kEffectAO) != 0;
     cx.want_direct = (s.effects & kEffectDirect) != 0;
     // The bounce needs the senders' direct radiance: without the AOV there is no effect.
@@ -775,9 +799,12 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
 
     // The frame packed for the depth tests (20 bytes a pixel; the ray-cast path does not
     // test depths).
-    TexelBuffer texels;
+    TexelBuffer<DepthTexel> texels;
+    TexelBuffer<SenderTexel> senders;
     if (!cx.rays) {
         texels.allocate(n);
+        if (cx.want_indirect)
+            senders.allocate(n);
         parallel_for(H, nthreads, [&](int y0, int y1) {
             const float nan = std::numeric_limits<float>::quiet_NaN();
             for (size_t i = size_t(y0) * size_t(W); i < size_t(y1) * size_t(W); ++i) {
@@ -789,9 +816,12 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                 const glm::vec3 S(frame.position[3 * i], frame.position[3 * i + 1], frame.position[3 * i + 2]);
                 const glm::vec3 NS(frame.normal[3 * i], frame.normal[3 * i + 1], frame.normal[3 * i + 2]);
                 t = DepthTexel{S.z, NS.x, NS.y, NS.z, glm::dot(S, NS)};
+                if (cx.want_indirect)
+                    senders[i] = SenderTexel{S.x, S.y, frame.direct[3 * i], frame.direct[3 * i + 1], frame.direct[3 * i + 2]};
             }
         });
         cx.texels = texels.data();
+        cx.senders = cx.want_indirect ? senders.data() : nullptr;
     }
     std::vector<float> ao(n, 1.0f), direct, indirect, bent;
     if (cx.want_direct)
@@ -833,6 +863,8 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                     estimate_pixel_rays(cx, x, y, out, cnt);
     });
     texels.release();  // not needed past the estimate: lower peak memory
+    senders.release();
+    cx.senders = nullptr;
     cx.texels = nullptr;
 
     if (s.blur && (cx.M > 1 || s.blur_radius > 0)) {
