@@ -429,17 +429,17 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         return budget;
     };
     std::vector<float> scratch;
-    auto read_rows = [&](const Read& rd, int r0, int r1) {
+    auto read_rows = [&](const Read& rd, int r0, int r1, std::vector<float>& buf) {
         const OIIO::ImageSpec& sp = specs[rd.part];
         const int nc = rd.last - rd.first;
-        scratch.resize(size_t(r1 - r0) * size_t(W) * size_t(nc));
+        buf.resize(size_t(r1 - r0) * size_t(W) * size_t(nc));
         bool ok;
         if (sp.tile_width > 0)
             ok = in->read_tiles(int(rd.part), 0, sp.x, sp.x + sp.width, sp.y + r0, sp.y + r1, sp.z,
-                                sp.z + std::max(1, sp.depth), rd.first, rd.last, OIIO::TypeFloat, scratch.data());
+                                sp.z + std::max(1, sp.depth), rd.first, rd.last, OIIO::TypeFloat, buf.data());
         else
             ok = in->read_scanlines(int(rd.part), 0, sp.y + r0, sp.y + r1, sp.z, rd.first, rd.last, OIIO::TypeFloat,
-                                    scratch.data());
+                                    buf.data());
         if (!ok || in->has_error()) {
             const Run& run = runs[rd.run];
             return Status::Error(path + ": part " + parts[run.part].label() + ": reading channels " +
@@ -449,48 +449,57 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         }
         return Status::OK();
     };
-    for (const Read& rd : reads) {
-        const int rows = strip_rows(specs[rd.part]);
+    // The last strips are kept (a strip each) and used below rather than decoded again.
+    std::vector<std::vector<float>> last_strip(reads.size());
+    for (size_t g = 0; g < reads.size(); ++g) {
+        const int rows = strip_rows(specs[reads[g].part]);
         const int last0 = ((H - 1) / rows) * rows;
-        if (Status s = read_rows(rd, last0, H); !s)
+        if (Status s = read_rows(reads[g], last0, H, last_strip[g]); !s)
             return s;
     }
     Raw raw;
     for (const io::RoleMatch& r : map.roles)
         if (r.found)
             raw.data[int(r.role)].assign(npix * size_t(ncomp(r.role)), 0.0f);
+    // Rows [r0, r1) of read rd, in buf (nc channels per pixel) → the roles' buffers, on
+    // every core.
+    auto scatter = [&](const Read& rd, int r0, int r1, const std::vector<float>& buf) {
+        const size_t nc = size_t(rd.last - rd.first);
+        const size_t base = size_t(r0) * size_t(W), n = size_t(r1 - r0) * size_t(W);
+        for_blocks(n, [&](size_t b, size_t e) {
+            for (const io::RoleMatch& r : map.roles) {
+                if (!r.found || r.part != int(rd.part))
+                    continue;
+                std::vector<float>& dst = raw.data[int(r.role)];
+                const size_t k = size_t(ncomp(r.role));
+                for (size_t c = 0; c < k; ++c) {
+                    const int ci = r.channel_index[c];
+                    if (ci < rd.first || ci >= rd.last)
+                        continue;
+                    const float* src = buf.data() + (ci - rd.first);
+                    float* d = dst.data() + base * k + c;
+                    for (size_t i = b; i < e; ++i)
+                        d[i * k] = src[i * nc];
+                }
+            }
+        });
+    };
     for (size_t g0 = 0; g0 < reads.size();) {
         size_t g1 = g0;  // reads [g0, g1) are this part's
         while (g1 < reads.size() && reads[g1].part == reads[g0].part)
             ++g1;
-        const size_t part = reads[g0].part;
-        const int rows = strip_rows(specs[part]);
-        for (int r0 = 0; r0 < H; r0 += rows) {
+        const int rows = strip_rows(specs[reads[g0].part]);
+        const int last0 = ((H - 1) / rows) * rows;
+        for (size_t g = g0; g < g1; ++g) {
+            scatter(reads[g], last0, H, last_strip[g]);
+            std::vector<float>().swap(last_strip[g]);
+        }
+        for (int r0 = 0; r0 < last0; r0 += rows) {
             const int r1 = std::min(H, r0 + rows);
             for (size_t g = g0; g < g1; ++g) {
-                const Read& rd = reads[g];
-                if (Status s = read_rows(rd, r0, r1); !s)
+                if (Status s = read_rows(reads[g], r0, r1, scratch); !s)
                     return s;
-                const size_t nc = size_t(rd.last - rd.first);
-                const size_t base = size_t(r0) * size_t(W), n = size_t(r1 - r0) * size_t(W);
-                // Scratch (nc channels per pixel) → the roles' buffers, spread over the cores.
-                for_blocks(n, [&](size_t b, size_t e) {
-                    for (const io::RoleMatch& r : map.roles) {
-                        if (!r.found || r.part != int(part))
-                            continue;
-                        std::vector<float>& dst = raw.data[int(r.role)];
-                        const size_t k = size_t(ncomp(r.role));
-                        for (size_t c = 0; c < k; ++c) {
-                            const int ci = r.channel_index[c];
-                            if (ci < rd.first || ci >= rd.last)
-                                continue;
-                            const float* src = scratch.data() + (ci - rd.first);
-                            float* d = dst.data() + base * k + c;
-                            for (size_t i = b; i < e; ++i)
-                                d[i * k] = src[i * nc];
-                        }
-                    }
-                });
+                scatter(reads[g], r0, r1, scratch);
             }
         }
         g0 = g1;
