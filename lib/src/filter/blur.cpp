@@ -77,6 +77,17 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                     const size_t ch = size_t(todo[li].channels);
                     const float* src = todo[li].buf->data();
                     float* dst = outs[li].data();
+                    if (ch == 3) {  // the channels' sums side by side: three independent chains
+                        double a0 = 0, a1 = 0, a2 = 0;
+                        for (size_t m = 0; m < count; ++m) {
+                            const float* v = &src[nb[m] * 3];
+                            a0 += nw[m] * double(v[0]);
+                            a1 += nw[m] * double(v[1]);
+                            a2 += nw[m] * double(v[2]);
+                        }
+                        dst[c * 3] = float(a0 / wsum), dst[c * 3 + 1] = float(a1 / wsum), dst[c * 3 + 2] = float(a2 / wsum);
+                        continue;
+                    }
                     for (size_t cc = 0; cc < ch; ++cc) {
                         double acc = 0;
                         for (size_t m = 0; m < count; ++m)
