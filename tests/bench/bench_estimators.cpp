@@ -79,6 +79,7 @@ void register_all()
         reg(n + "/ao", n, unsigned(ssdo::kEffectAO), false);
         reg(n + "/ao+direct(const)", n, unsigned(ssdo::kEffectAO | ssdo::kEffectDirect), false);
         reg(n + "/ao+direct(map)", n, unsigned(ssdo::kEffectAO | ssdo::kEffectDirect), true);
+        reg(n + "/ao+direct+indirect(const)", n, unsigned(ssdo::kEffectAll), false);  // `ssdo IN -o OUT`'s default
         reg(n + "/ao+direct+indirect(map)", n, unsigned(ssdo::kEffectAll), true);
     }
 }
