@@ -39,7 +39,8 @@ struct Frame {
     Status validate() const;
     /// Marks background pixels invalid by the rules of design.md (non-finite or
     /// zero normal, non-finite position, depth ≤ 0 or ≥ 1e10) and sanitises them.
-    void classify_background();
+    /// Per pixel, on `nthreads` threads (0 = all cores); the same result on any count.
+    void classify_background(int nthreads = 0);
 };
 
 /// The estimated layers, over the same data window as the Frame. A layer whose effect

@@ -48,8 +48,10 @@ struct AovReport {
     /// Roles that were found but not read because the caller did not want them
     /// (ReadOptions::roles_wanted): their channels were never decoded. `note` says why.
     std::vector<Role> not_read;
-    /// The channels actually decoded, one entry per part: "PART: CH, CH, ..." (a gap of one
-    /// or two unused channels inside a run is read through and listed too).
+    /// The channels read, one entry per part: "PART: CH, CH, ..." (a gap of one or two
+    /// unused channels inside a run is read through and listed too; wider gaps between runs
+    /// of one part may pass through a scratch strip in the same read, since OpenEXR decodes
+    /// every channel of a chunk anyway, and are not listed).
     std::vector<std::string> channels_read;
     std::vector<std::string> notes;       ///< anything else worth saying
     /// Multi-line human-readable report.

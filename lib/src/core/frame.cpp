@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <ssdo/frame.h>
 
+#include "core/parallel.h"
+
+#include <algorithm>
 #include <cmath>
 
 namespace ssdo {
@@ -41,50 +44,54 @@ inline void sanitise_colour(float* c)
 }
 }  // namespace
 
-void Frame::classify_background()
+void Frame::classify_background(int nthreads)
 {
     const size_t n = pixels();
     if (valid.size() != n)
         valid.assign(n, 1);
     const bool ortho = camera.projection == Camera::Projection::Orthographic;
-    for (size_t i = 0; i < n; ++i) {
-        float* p = &position[3 * i];
-        float* nn = &normal[3 * i];
-        bool ok = valid[i] != 0 && finite3(p) && finite3(nn);
-        double len = ok ? std::sqrt(double(nn[0]) * nn[0] + double(nn[1]) * nn[1] + double(nn[2]) * nn[2]) : 0;
-        // Zero (or denormal-length) normals mark background in every renderer we read.
-        ok = ok && len > 1e-6;
-        // Sky: depth 0, ≥ 1e10, inf or NaN (design.md). Orthographic cameras may see
-        // points at z > 0 relative to the camera plane only if the plane is inside the set;
-        // they still need finite depth.
-        double depth = -double(p[2]);
-        ok = ok && std::fabs(p[0]) < 1e10f && std::fabs(p[1]) < 1e10f && depth < 1e10 && (ortho || depth > 0);
-        if (ok) {
-            float inv = float(1.0 / len);
-            nn[0] *= inv, nn[1] *= inv, nn[2] *= inv;
-            // Back-facing normals (two-sided geometry seen from behind) are flipped to face
-            // the camera: the visible side is the one that receives light here. Only the
-            // sign of N·V matters, so V = −P is not normalised (in float, a point at a tiny
-            // depth made that 0/0 and left its normal unflipped).
-            const double nv = ortho ? double(nn[2])
-                                    : -(double(nn[0]) * p[0] + double(nn[1]) * p[1] + double(nn[2]) * p[2]);
-            if (nv < 0)
-                nn[0] = -nn[0], nn[1] = -nn[1], nn[2] = -nn[2];
-        } else {
-            p[0] = p[1] = 0;
-            p[2] = -1e30f;  // never occludes: infinitely far behind everything
-            nn[0] = nn[1] = 0;
-            nn[2] = 1;
+    // Each pixel on its own: rows split over the threads change nothing but the time.
+    const size_t W = std::max<size_t>(1, size_t(width));
+    parallel_for(int((n + W - 1) / W), nthreads, [&](int row0, int row1) {
+        for (size_t i = size_t(row0) * W, end = std::min(n, size_t(row1) * W); i < end; ++i) {
+            float* p = &position[3 * i];
+            float* nn = &normal[3 * i];
+            bool ok = valid[i] != 0 && finite3(p) && finite3(nn);
+            double len = ok ? std::sqrt(double(nn[0]) * nn[0] + double(nn[1]) * nn[1] + double(nn[2]) * nn[2]) : 0;
+            // Zero (or denormal-length) normals mark background in every renderer we read.
+            ok = ok && len > 1e-6;
+            // Sky: depth 0, ≥ 1e10, inf or NaN (design.md). Orthographic cameras may see
+            // points at z > 0 relative to the camera plane only if the plane is inside the set;
+            // they still need finite depth.
+            double depth = -double(p[2]);
+            ok = ok && std::fabs(p[0]) < 1e10f && std::fabs(p[1]) < 1e10f && depth < 1e10 && (ortho || depth > 0);
+            if (ok) {
+                float inv = float(1.0 / len);
+                nn[0] *= inv, nn[1] *= inv, nn[2] *= inv;
+                // Back-facing normals (two-sided geometry seen from behind) are flipped to face
+                // the camera: the visible side is the one that receives light here. Only the
+                // sign of N·V matters, so V = −P is not normalised (in float, a point at a tiny
+                // depth made that 0/0 and left its normal unflipped).
+                const double nv = ortho ? double(nn[2])
+                                        : -(double(nn[0]) * p[0] + double(nn[1]) * p[1] + double(nn[2]) * p[2]);
+                if (nv < 0)
+                    nn[0] = -nn[0], nn[1] = -nn[1], nn[2] = -nn[2];
+            } else {
+                p[0] = p[1] = 0;
+                p[2] = -1e30f;  // never occludes: infinitely far behind everything
+                nn[0] = nn[1] = 0;
+                nn[2] = 1;
+            }
+            valid[i] = ok ? 1 : 0;
+            if (!albedo.empty()) {
+                sanitise_colour(&albedo[3 * i]);
+                for (int k = 0; k < 3; ++k)
+                    albedo[3 * i + size_t(k)] = std::fmin(albedo[3 * i + size_t(k)], 1.0f);
+            }
+            if (!direct.empty())
+                sanitise_colour(&direct[3 * i]);
         }
-        valid[i] = ok ? 1 : 0;
-        if (!albedo.empty()) {
-            sanitise_colour(&albedo[3 * i]);
-            for (int k = 0; k < 3; ++k)
-                albedo[3 * i + size_t(k)] = std::fmin(albedo[3 * i + size_t(k)], 1.0f);
-        }
-        if (!direct.empty())
-            sanitise_colour(&direct[3 * i]);
-    }
+    });
 }
 
 }  // namespace ssdo
