@@ -72,8 +72,8 @@ struct SenderTexel {
 };
 
 // The texels of a frame, in memory the kernel may back with 2 MiB pages: the tests land
-// all over a radius of ~200 pixels, ~1000 distinct 4 KiB pages a tile, which is more
-// than the TLB holds (each texel load then costs a page walk too).
+// all over a radius of ~200 pixels at 1080p, ~1000 distinct 4 KiB pages a tile, more than
+// the first-level TLB holds (measured: a few per cent of the estimate's time).
 template <class T>
 class TexelBuffer {
 public:
@@ -123,7 +123,7 @@ struct Context {
     float fx, fy, cx, cy, width_f, height_f;
     std::vector<glm::vec3> pattern;  // M² interleaved sets × spp local directions (z = normal)
     std::vector<std::uint32_t> jitter_hash;  // hash_u32(k) + φ: direction k's half of hash_combine(ph, k)
-    const DepthTexel* texels = nullptr;  // the frame packed for test_point (not with rays)
+    const DepthTexel* texels = nullptr;  // the frame packed for the depth tests (not with rays)
     const SenderTexel* senders = nullptr;  // with texels and the bounce
     float cam_to_world[9];  // row-major rotation (+scale) of directions, for env look-ups
     const detail::EnvTable* env_table = nullptr;  // the map pre-filtered to env_solid_angle
@@ -179,7 +179,7 @@ inline bool test_at(const Context& cx, float qx, float qy, float qz, const Depth
 // ends behind it, so that one test finds every thick occluder. The K − 1 earlier points,
 // jittered within their strata, find the thin occluders a ray passes through.
 //
-// The tests land all over the radius, so their cost is the memory access: a tile's
+// The tests land all over the radius, so much of their cost is the memory access: a tile's
 // valid pixels are streamed as chunks of directions (a whole pixel at the defaults, at
 // most kChunkProbes points) through a three-stage software pipeline — chunk m is
 // projected and its texels prefetched, chunk m − 1 is tested and its senders
@@ -265,7 +265,7 @@ public:
             c.pxh = pixel_hash(cx, gx);
         }
     }
-    // Pixel (x, y) of the tile; rows in any order, each row's pixels in increasing x.
+    // Pixel (x, y) of the tile, any order; row by row the row's work is done once.
     PatternParams at(int x, int y)
     {
         const int gy = y + cx_.frame.origin_y;
