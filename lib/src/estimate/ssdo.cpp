@@ -824,7 +824,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
         cx.senders = cx.want_indirect ? senders.data() : nullptr;
     }
     std::vector<float> ao(n, 1.0f), direct, indirect, bent;
-    if (cx.want_direct)
+    if (cx.want_direct && !cx.env_constant)  // constant: made after the blur (lower peak memory)
         direct.assign(3 * n, 0.0f);
     if (cx.want_indirect)
         indirect.assign(3 * n, 0.0f);
@@ -878,11 +878,13 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
 
     // A constant environment's direct light is AO · L (the blur is linear, so blurring
     // AO · L is AO's blur times L): made from the blurred AO, one blur fewer.
-    if (cx.want_direct && cx.env_constant)
+    if (cx.want_direct && cx.env_constant) {
+        direct.assign(3 * n, 0.0f);
         for (size_t i = 0; i < n; ++i)
             if (frame.valid[i])
                 for (int c = 0; c < 3; ++c)
                     direct[3 * i + size_t(c)] = ao[i] * cx.env_mean[c];
+    }
 
     // Compose: clamp to the layers' ranges (finite, AO in [0,1], light ≥ 0), bent
     // normals renormalised after the blur, beauty from albedo.

@@ -256,7 +256,7 @@ void TileSkip::fill(const Tile& t, std::vector<float>& ao, std::vector<float>& d
                 continue;
             ++n;
             ao[i] = open_ao_;
-            if (want_direct_)  // constant environment: L_dir = AO · L, as estimate_pixel()
+            if (want_direct_ && !direct.empty())  // constant environment: L_dir = AO · L, as estimate_pixel()
                 for (int c = 0; c < 3; ++c)
                     direct[3 * i + size_t(c)] = open_ao_ * env_mean_[c];
         }

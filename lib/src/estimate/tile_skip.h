@@ -39,7 +39,8 @@ public:
 
     /// Writes the open result of `t`'s foreground pixels into compute()'s buffers — what
     /// estimate_pixel() gives when all spp samples are open: AO = spp · (1/spp), direct =
-    /// AO · L of the constant environment, indirect 0 (already zero) — and counts the tile.
+    /// AO · L of the constant environment (when `direct` is allocated; compute() makes it
+    /// from the blurred AO afterwards), indirect 0 (already zero) — and counts the tile.
     void fill(const Tile& t, std::vector<float>& ao, std::vector<float>& direct, Counters& cnt) const;
 
 private:
