@@ -5,6 +5,7 @@
 #include <ssdo/compute.h>
 #include <ssdo/peel.h>
 
+#include "core/clamp.h"
 #include "core/guarded.h"
 #include "core/parallel.h"
 #include "env/env_table.h"
@@ -710,13 +711,8 @@ void estimate_tile(const Context& cx, const Tile& t, const Outputs& out, Counter
     }
 }
 
-// Sanitises one output value: finite and within [lo, hi].
-inline float clamp_finite(float v, float lo, float hi)
-{
-    if (!(v >= lo))  // NaN too
-        return lo;
-    return v > hi ? hi : v;
-}
+using detail::clamp_finite;
+using detail::kMaxLight;
 
 Status compute_impl(Result& dst, const Frame& frame, const Environment& env, const Settings& s, int nthreads,
                     Counters* counters, const Occluders* occluders)
@@ -898,7 +894,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     }
     for (auto* buf : {&direct, &indirect})
         for (float& v : *buf)
-            v = clamp_finite(v, 0.0f, 3.0e38f);
+            v = clamp_finite(v, 0.0f, kMaxLight);
     for (size_t i = 0; i < bent.size() / 3; ++i) {
         glm::vec3 b(bent[3 * i], bent[3 * i + 1], bent[3 * i + 2]);
         float l = glm::length(b);
@@ -920,7 +916,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                 float v = frame.albedo[k] * light;
                 if (s.beauty_include_direct && !frame.direct.empty())
                     v += frame.direct[k];
-                r.beauty[k] = clamp_finite(v, 0.0f, 3.0e38f);
+                r.beauty[k] = clamp_finite(v, 0.0f, kMaxLight);
             }
         }
     }
