@@ -2,6 +2,7 @@
 #include "actions.h"
 #include "sequence.h"
 
+#include <OpenImageIO/imageio.h>
 #include <ssdo/ssdo.h>
 
 #include <chrono>
@@ -197,6 +198,7 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     // requested effect can use them (plan_read_roles, plan.h).
     ssdo::ReadOptions read_options = opt.read;
     read_options.roles_wanted = ssdo::plan_read_roles(opt.settings);
+    read_options.threads = nthreads;
     if (auto st = ssdo::read_frame(frame, job.in, read_options, &report); !st)
         return failed(job.in, st);
     if (opt.verbosity >= 2)
@@ -230,6 +232,7 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
         // A view brings its own camera: a --camera-matrix given for the frame is not its.
         ssdo::ReadOptions view_read = opt.read;
         view_read.use_camera_pose = false;
+        view_read.threads = nthreads;
         for (const std::string& v : opt.views) {
             const std::string path =
                 job.sequence && has_frame_pattern(v) ? expand_frame(v, job.frame, opt.frame_padding) : v;
@@ -431,6 +434,12 @@ int run_estimate(const Options& opt)
     const int hw = std::max(1, int(std::thread::hardware_concurrency()));
     const int threads_total = opt.threads > 0 ? opt.threads : hw;
     const int per_frame = std::max(1, threads_total / lanes);
+    if (opt.threads > 0) {
+        // OpenEXR's (de)compression threads are OpenImageIO's, process-wide: --threads
+        // bounds them too, as it does in oiiotool (a farm slot's core count holds).
+        OIIO::attribute("threads", threads_total);
+        OIIO::attribute("exr_threads", threads_total);
+    }
     std::vector<FrameOutcome> outcomes(size_t(jobs.size()));
     Progress progress(njobs, opt.verbosity >= 2 && njobs > 1);
     std::atomic<int> next{0};

@@ -149,7 +149,7 @@ const std::vector<OptionDef>& table()
          }},
         {"--env-rotate", "DEG", "0", "rotate the environment about its up axis, degrees",
          [](Options& o, const std::string& v) { return parse_float(v, o.env_rotate, "--env-rotate"); }},
-        {"--threads", "N", "0", "worker threads (0 = all cores)",
+        {"--threads", "N", "0", "worker threads, EXR (de)compression included (0 = all cores)",
          [](Options& o, const std::string& v) {
              auto e = parse_int(v, o.threads, "--threads");
              if (e.empty() && o.threads < 0)

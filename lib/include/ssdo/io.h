@@ -81,6 +81,10 @@ struct ReadOptions {
     std::int64_t max_pixels = std::int64_t(1) << 28;
     /// Largest accepted channel count per part.
     int max_channels = 1024;
+    /// Threads of the read's own pixel passes (0 = all cores; the Frame is the same on any
+    /// count). OpenEXR's decompression threads are OpenImageIO's global "exr_threads"
+    /// attribute, which the caller owns (the CLI sets it from --threads).
+    int threads = 0;
     /// Horizontal field of view in degrees of a pinhole camera given by the caller
     /// (`--fov`; 0 = none). Alone it is a fallback: used when the file has no
     /// worldToCamera/worldToNDC and no fit from a world-space position AOV succeeds (the

@@ -46,6 +46,9 @@ std::string fmt(const char* f, double a)
 // (core/parallel.h). Each item belongs to one block, so what a pass writes per item does
 // not depend on the thread count; passes that sum or count collect per-block results and
 // combine them in block order (see block_results).
+// ReadOptions::threads of the read running on this thread (its passes are called from it).
+thread_local int tl_read_threads = 0;
+
 void for_blocks(size_t n, const std::function<void(size_t, size_t)>& fn, size_t block = size_t(1) << 14)
 {
     if (n == 0)
@@ -54,7 +57,7 @@ void for_blocks(size_t n, const std::function<void(size_t, size_t)>& fn, size_t 
     const size_t nb = (n + block - 1) / block;
     if (nb == 1)
         return fn(0, n);
-    parallel_for_tiles(int(nb), 1, 1, 0,
+    parallel_for_tiles(int(nb), 1, 1, tl_read_threads,
                        [&](const Tile& t) { fn(size_t(t.x0) * block, std::min(n, size_t(t.x1) * block)); });
 }
 
@@ -223,6 +226,11 @@ std::string observed_sky(const Raw& raw, const io::Mapping& map, size_t npix)
 
 Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, AovReport& rep)
 {
+    struct ThreadsScope {  // restored however the read ends
+        int saved = tl_read_threads;
+        explicit ThreadsScope(int n) { tl_read_threads = n; }
+        ~ThreadsScope() { tl_read_threads = saved; }
+    } threads_scope(opt.threads);
     // ---- the caller's camera options ---------------------------------------------------------
     if (opt.fallback_hfov < 0 || !(opt.fallback_hfov < 180) || opt.fallback_ortho_width < 0 ||
         !std::isfinite(opt.fallback_ortho_width))
@@ -1102,7 +1110,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         std::vector<std::vector<Cos>> rows(size_t(std::min(band, std::max(0, H - 1))));
         for (int y0 = 0; y0 + 1 < H; y0 += band) {
             const int y1 = std::min(H - 1, y0 + band);
-            parallel_for_tiles(1, y1 - y0, 1, 0, [&](const Tile& t) {
+            parallel_for_tiles(1, y1 - y0, 1, tl_read_threads, [&](const Tile& t) {
                 const int y = y0 + t.y0;
                 std::vector<Cos>& kept = rows[size_t(t.y0)];
                 kept.clear();
@@ -1265,7 +1273,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         }
     }
     f.valid = std::move(valid);
-    f.classify_background();
+    f.classify_background(tl_read_threads);
     size_t nvalid = 0;
     for (auto v : f.valid)
         nvalid += v;
