@@ -20,6 +20,7 @@
 // eq. 7 the inner integral, eq. 10 the multibounce fit (compute.h).
 #include "core/clamp.h"
 #include "core/guarded.h"
+#include "estimate/compose.h"
 #include "estimate/horizon.h"
 
 #include "core/parallel.h"
@@ -502,20 +503,8 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
     Result r;
     r.width = W;
     r.height = H;
-    if (!frame.albedo.empty() && want_direct) {
-        r.beauty.assign(3 * n, 0.0f);
-        for (size_t i = 0; i < n; ++i) {
-            if (!frame.valid[i])
-                continue;
-            for (int c = 0; c < 3; ++c) {
-                size_t k = 3 * i + size_t(c);
-                float v = frame.albedo[k] * direct[k];
-                if (s.beauty_include_direct && !frame.direct.empty())
-                    v += frame.direct[k];
-                r.beauty[k] = detail::clamp_finite(v, 0.0f, detail::kMaxLight);
-            }
-        }
-    }
+    if (want_direct)  // no bounce: albedo × direct
+        r.beauty = detail::compose_beauty(frame, direct, {}, s.beauty_include_direct);
     if (want_ao)
         r.ao = std::move(ao);
     r.direct = std::move(direct);

@@ -9,6 +9,7 @@
 #include "core/guarded.h"
 #include "core/parallel.h"
 #include "env/env_table.h"
+#include "estimate/compose.h"
 #include "estimate/horizon.h"
 #include "estimate/sampling.h"
 #include "estimate/tile_skip.h"
@@ -905,21 +906,8 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     Result r;
     r.width = W;
     r.height = H;
-    if (!frame.albedo.empty() && (cx.want_direct || cx.want_indirect)) {
-        r.beauty.assign(3 * n, 0.0f);
-        for (size_t i = 0; i < n; ++i) {
-            if (!frame.valid[i])
-                continue;
-            for (int c = 0; c < 3; ++c) {
-                size_t k = 3 * i + size_t(c);
-                float light = (direct.empty() ? 0.0f : direct[k]) + (indirect.empty() ? 0.0f : indirect[k]);
-                float v = frame.albedo[k] * light;
-                if (s.beauty_include_direct && !frame.direct.empty())
-                    v += frame.direct[k];
-                r.beauty[k] = clamp_finite(v, 0.0f, kMaxLight);
-            }
-        }
-    }
+    if (cx.want_direct || cx.want_indirect)
+        r.beauty = detail::compose_beauty(frame, direct, indirect, s.beauty_include_direct);
     if (cx.want_ao)
         r.ao = std::move(ao);
     r.direct = std::move(direct);

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <ssdo/plan.h>
 
-#include "core/clamp.h"
+#include "estimate/compose.h"
 
 #include <sstream>
 
@@ -170,20 +170,8 @@ void fill_planned_zeros(Result& r, const Frame& f, const Plan& p, const Settings
     // compute() composes the beauty whenever a light layer runs; here only the case where
     // none ran is left: albedo × (0 + 0), plus the renderer's direct light when asked —
     // exactly what compute()'s compose step makes of zero light layers.
-    if (zero && r.beauty.empty() && !f.albedo.empty()) {
-        r.beauty.assign(3 * n, 0.0f);
-        for (size_t i = 0; i < n; ++i) {
-            if (!f.valid[i])
-                continue;
-            for (size_t c = 0; c < 3; ++c) {
-                const size_t k = 3 * i + c;
-                float v = f.albedo[k] * 0.0f;
-                if (s.beauty_include_direct && !f.direct.empty())
-                    v += f.direct[k];
-                r.beauty[k] = detail::clamp_finite(v, 0.0f, detail::kMaxLight);  // as compute()'s compose
-            }
-        }
-    }
+    if (zero && r.beauty.empty() && !f.albedo.empty())
+        r.beauty = detail::compose_beauty(f, {}, {}, s.beauty_include_direct);
 }
 
 Status run_plan(Result& dst, const Plan& plan, const Frame& frame, const Environment& env, const Settings& settings,
