@@ -564,5 +564,12 @@ Status check_exr_headers(const std::string& path, const ReadOptions& opt)
     return Walk(path, opt, in).run();
 }
 
+bool is_exr_file(const std::string& path)
+{
+    std::unique_ptr<std::FILE, FileCloser> f(std::fopen(path.c_str(), "rb"));
+    unsigned char m[4];
+    return f && std::fread(m, 1, 4, f.get()) == 4 && le32(m) == kMagic;
+}
+
 }  // namespace io
 }  // namespace ssdo

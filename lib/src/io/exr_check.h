@@ -39,5 +39,8 @@ namespace io {
 /// once), so its cost does not depend on what the header declares.
 Status check_exr_headers(const std::string& path, const ReadOptions& opt);
 
+/// Whether `path` opens and starts with OpenEXR's magic number (76 2f 31 01).
+bool is_exr_file(const std::string& path);
+
 }  // namespace io
 }  // namespace ssdo

@@ -322,15 +322,10 @@ Status write_single_part(const std::string& out_path, const Result& result, cons
 
 constexpr const char* kResultPart = "ssdo";
 
-bool is_exr_file(const std::string& path)
+// A part's type; a single-part file may leave it out (its version flags say tiled or not).
+std::string part_type(const Imf::Header& h)
 {
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f)
-        return false;
-    unsigned char m[4] = {0, 0, 0, 0};
-    const bool ok = std::fread(m, 1, 4, f) == 4 && m[0] == 0x76 && m[1] == 0x2f && m[2] == 0x31 && m[3] == 0x01;
-    std::fclose(f);
-    return ok;
+    return h.hasType() ? h.type() : h.hasTileDescription() ? Imf::TILEDIMAGE : Imf::SCANLINEIMAGE;
 }
 
 // "zip", "zip:4", "dwaa:45" → the compression and its level (valid_compression() passed).
@@ -418,9 +413,7 @@ Status copy_part(Imf::MultiPartOutputFile& out, int part, Imf::MultiPartInputFil
                  const std::string& in_path)
 {
     const Imf::Header& h = in.header(p);
-    const std::string type = h.hasType()               ? h.type()
-                             : h.hasTileDescription() ? Imf::TILEDIMAGE
-                                                      : Imf::SCANLINEIMAGE;
+    const std::string type = part_type(h);
     try {
         if (type == Imf::SCANLINEIMAGE) {
             Imf::InputPart ip(in, p);
@@ -504,18 +497,17 @@ Status write_parts(const std::string& out_path, const Result& result, const std:
 
     // ---- the input's parts, headers as they are (a part needs a unique name in a
     // multi-part file: an unnamed single part becomes "rgba", or "rgba_<n>")
-    std::vector<std::string> names;
-    if (result_part)
-        names.push_back(kResultPart);
+    auto taken = [&headers](const std::string& name) {
+        return std::any_of(headers.begin(), headers.end(), [&](const Imf::Header& o) { return o.name() == name; });
+    };
     for (int p : copied) {
         Imf::Header h = in->header(size_t(p));
-        if (!h.hasType())
-            h.setType(h.hasTileDescription() ? Imf::TILEDIMAGE : Imf::SCANLINEIMAGE);
-        std::string name = h.hasName() ? h.name() : std::string("rgba");
-        for (int k = 2; std::find(names.begin(), names.end(), name) != names.end(); ++k)
-            name = (h.hasName() ? h.name() : std::string("rgba")) + "_" + std::to_string(k);
+        h.setType(part_type(h));
+        const std::string base = h.hasName() ? h.name() : std::string("rgba");
+        std::string name = base;
+        for (int k = 2; taken(name); ++k)
+            name = base + "_" + std::to_string(k);
         h.setName(name);
-        names.push_back(name);
         if (!result_part && headers.empty())  // the metadata goes on the first part then
             for (auto it = rh.begin(); it != rh.end(); ++it)
                 if (std::string(it.name()).compare(0, 5, "ssdo/") == 0)
@@ -575,7 +567,7 @@ Status write_result_impl(const std::string& out_path, const Result& result, cons
         return Status::Error(out_path + ": unknown EXR compression '" + opt.compression +
                              "' (none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab)");
     // An input that is not OpenEXR has no parts to copy: its channels are re-encoded.
-    if (opt.layout == WriteOptions::Layout::SinglePart || (!in_path.empty() && !is_exr_file(in_path)))
+    if (opt.layout == WriteOptions::Layout::SinglePart || (!in_path.empty() && !io::is_exr_file(in_path)))
         return write_single_part(out_path, result, in_path, opt);
     return write_parts(out_path, result, in_path, opt);
 }
