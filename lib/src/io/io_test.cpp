@@ -902,6 +902,20 @@ std::map<std::string, ExrChannel> all_channels(const std::string& path, std::vec
     return out;
 }
 
+// The part holding the result, in both layouts, for these tests' input (a 26×20 data
+// window at (5, 3) in a 40×30 display, camera matrices) and metadata ssdo/settings
+// "samples=16": the input's windows, ssdo's metadata, the input's camera attributes.
+void expect_result_header(const OIIO::ImageSpec& spec)
+{
+    EXPECT_EQ(spec.x, 5);
+    EXPECT_EQ(spec.y, 3);
+    EXPECT_EQ(spec.full_width, 40);
+    EXPECT_EQ(spec.full_height, 30);
+    EXPECT_EQ(spec.get_string_attribute("ssdo/version"), SSDO_VERSION_STRING);
+    EXPECT_EQ(spec.get_string_attribute("ssdo/settings"), "samples=16");
+    EXPECT_NE(spec.find_attribute("worldToCamera"), nullptr);
+}
+
 TEST(IoWrite, PartsLayoutResultFirstThenInputCopiedExactly)
 {
     ssdo_test::TempDir dir;
@@ -946,13 +960,7 @@ TEST(IoWrite, PartsLayoutResultFirstThenInputCopiedExactly)
         auto in = OIIO::ImageInput::open(out_path);
         ASSERT_TRUE(in);
         const OIIO::ImageSpec spec = in->spec();  // part 0
-        EXPECT_EQ(spec.x, 5);
-        EXPECT_EQ(spec.y, 3);
-        EXPECT_EQ(spec.full_width, 40);
-        EXPECT_EQ(spec.full_height, 30);
-        EXPECT_EQ(spec.get_string_attribute("ssdo/version"), SSDO_VERSION_STRING);
-        EXPECT_EQ(spec.get_string_attribute("ssdo/settings"), "samples=16");
-        EXPECT_NE(spec.find_attribute("worldToCamera"), nullptr);  // camera metadata on the result part too
+        expect_result_header(spec);  // camera metadata on the result part too
         // The output reads back as a frame, and a second run on it replaces part "ssdo"
         // instead of adding one.
         ssdo::Frame f;
@@ -1096,13 +1104,7 @@ TEST(IoWrite, SinglePartLayoutCarriesInputChannelsAndLayers)
     std::sort(a.begin(), a.end());
     std::sort(b.begin(), b.end());
     EXPECT_EQ(a, b);
-    EXPECT_EQ(spec.x, 5);
-    EXPECT_EQ(spec.y, 3);
-    EXPECT_EQ(spec.full_width, 40);
-    EXPECT_EQ(spec.full_height, 30);
-    EXPECT_EQ(spec.get_string_attribute("ssdo/version"), SSDO_VERSION_STRING);
-    EXPECT_EQ(spec.get_string_attribute("ssdo/settings"), "samples=16");
-    EXPECT_NE(spec.find_attribute("worldToCamera"), nullptr);  // camera metadata passes through
+    expect_result_header(spec);
     int ao = -1, px = -1;
     for (int c = 0; c < spec.nchannels; ++c) {
         if (spec.channelnames[size_t(c)] == "SSAO.Y")
