@@ -11,6 +11,7 @@
 #include "env/env_table.h"
 #include "estimate/compose.h"
 #include "estimate/horizon.h"
+#include "estimate/kernels.h"
 #include "estimate/sampling.h"
 #include "estimate/tile_skip.h"
 #include "filter/blur.h"
@@ -29,6 +30,19 @@
 #define SSDO_SSE2 1
 #else
 #define SSDO_SSE2 0
+#endif
+
+// AVX2 kernels beside the SSE2 ones, chosen at run time (the library is built for plain
+// x86-64): GCC and Clang compile functions marked target("avx2") for AVX2 in a generic
+// build. "avx2" does not include FMA, so no multiply-add can be contracted and every
+// lane does the SSE2 kernel's IEEE operations in the same order: the same bits, whichever
+// kernel runs (ssdo_test.cpp: Ssdo.WideKernelsGiveTheSameBits).
+#if SSDO_SSE2 && (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define SSDO_AVX2 1
+#define SSDO_TARGET_AVX2 __attribute__((target("avx2")))
+#else
+#define SSDO_AVX2 0
 #endif
 
 #include <algorithm>
@@ -130,6 +144,10 @@ struct Context {
     float cam_to_world[9];  // row-major rotation (+scale) of directions, for env look-ups
     const detail::EnvTable* env_table = nullptr;  // the map pre-filtered to env_solid_angle
     const detail::RayVisibility* rays = nullptr;  // set: ray casts against Occluders (peel.h)
+    bool wide = false;  // the AVX2 kernels (kernels.h)
+    // The pattern again as x, y, z arrays, it and jitter_hash with 8 entries of padding: the AVX2
+    // kernel loads eight directions at a time (the ones past a set's end are ignored).
+    std::vector<float> pat_x, pat_y, pat_z;
 #if SSDO_SSE2
     __m128 last_lane{};  // lane 3 set: the last point of a direction, at t = r
 #endif
@@ -203,6 +221,7 @@ struct PixelState {
     glm::vec3 P{0.0f}, N{0.0f}, T{0.0f}, B{0.0f};
     glm::vec3 Tw{0.0f}, Bw{0.0f}, Nw{0.0f};  // T, B, N in world space (environment map only)
     const glm::vec3* pat = nullptr;           // its set of local directions (z = normal)
+    size_t pat_i = 0;                         // the set's first entry in Context::pattern
     std::uint32_t ph = 0;                     // its jitter hash
     int open = 0;
     glm::vec3 bent{0.0f}, dir_sum{0.0f}, ind_sum{0.0f};
@@ -334,7 +353,8 @@ void begin_pixel(const Context& cx, int x, int y, const PatternParams& pp, Pixel
         };
         ps.Tw = to_world(ps.T), ps.Bw = to_world(ps.B), ps.Nw = to_world(ps.N);
     }
-    ps.pat = &cx.pattern[size_t(pp.set) * size_t(cx.spp)];
+    ps.pat_i = size_t(pp.set) * size_t(cx.spp);
+    ps.pat = &cx.pattern[ps.pat_i];
 }
 
 // Adds what one direction found: l its local direction, w the same in camera space.
@@ -445,16 +465,193 @@ struct Chunk {
     bool last = false;   // the pixel's last chunk
     std::uint64_t on_screen = 0;  // bit p: point p has a pixel to test (else it is open)
     std::uint64_t occluded = 0;   // bit p: point p's depth test found an occluder
-    alignas(16) float qx[kChunkProbes], qy[kChunkProbes], qz[kChunkProbes];
-    alignas(16) std::int64_t idx[kChunkProbes];  // the pixel each point tests (0 where off screen)
-    glm::vec3 w[kChunkProbes];                   // the directions, camera space
+    // The points: direction-major (point p = d·K + k) from the SSE2 kernels, step-major
+    // (p = k·(j1 − j0) + d) from the AVX2 ones. 8 entries of padding: vector stores past
+    // the last point.
+    alignas(32) float qx[kChunkProbes + 8], qy[kChunkProbes + 8], qz[kChunkProbes + 8];
+    alignas(32) std::int64_t idx[kChunkProbes + 8];  // the pixel each point tests (0 where off screen)
+    float wx[kChunkProbes + 8], wy[kChunkProbes + 8], wz[kChunkProbes + 8];  // the directions, camera space
     std::int64_t sender[kChunkProbes];           // per direction: the first occluded point's pixel, or −1
 };
 
-// Stage 1: the chunk's points, projected, their texels prefetched.
+// Where each point's depth test looks: its pixel, or off screen when the depth buffer
+// knows nothing there (behind the camera, outside the frame or NaN: call it open). Returns
+// the on-screen bits (past c.n: garbage) and prefetches the texels.
 template <bool Ortho>
+std::uint64_t locate_points(const Context& cx, Chunk& c)
+{
+    const std::int64_t W = cx.frame.width;
+    std::uint64_t on = 0;
+#if SSDO_SSE2
+    // Four points at a time: the same IEEE operations as the scalar form below, and the
+    // pixel index iy·W + ix in 64 bits (SSE2 has no 32-bit lane product).
+    const __m128 sign = _mm_set1_ps(-0.0f), zero = _mm_setzero_ps();
+    const __m128 vcx = _mm_set1_ps(cx.cx), vcy = _mm_set1_ps(cx.cy), vfx = _mm_set1_ps(cx.fx), vfy = _mm_set1_ps(cx.fy);
+    const __m128 vw = _mm_set1_ps(cx.width_f), vh = _mm_set1_ps(cx.height_f);
+    const __m128i vW = _mm_set1_epi32(int(W)), zeroi = _mm_setzero_si128();
+    for (int p = 0; p < c.n; p += 4) {
+        const __m128 qx = _mm_load_ps(&c.qx[p]), qy = _mm_load_ps(&c.qy[p]), qz = _mm_load_ps(&c.qz[p]);
+        const __m128 dq = _mm_xor_ps(qz, sign);
+        __m128 px, py, ok;
+        if constexpr (Ortho) {
+            px = _mm_add_ps(vcx, _mm_mul_ps(vfx, qx));
+            py = _mm_sub_ps(vcy, _mm_mul_ps(vfy, qy));
+            ok = _mm_cmpge_ps(px, zero);
+        } else {
+            const __m128 inv = _mm_div_ps(_mm_set1_ps(1.0f), dq);
+            px = _mm_add_ps(vcx, _mm_mul_ps(_mm_mul_ps(vfx, qx), inv));
+            py = _mm_sub_ps(vcy, _mm_mul_ps(_mm_mul_ps(vfy, qy), inv));
+            ok = _mm_and_ps(_mm_cmpgt_ps(dq, zero), _mm_cmpge_ps(px, zero));  // dq > 0: in front of the camera
+        }
+        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmpge_ps(py, zero), _mm_and_ps(_mm_cmplt_ps(px, vw), _mm_cmplt_ps(py, vh))));
+        on |= std::uint64_t(_mm_movemask_ps(ok)) << p;
+        // Off-screen lanes become pixel (0, 0): a harmless load, masked by on_screen.
+        const __m128i ix = _mm_cvttps_epi32(_mm_and_ps(ok, px)), iy = _mm_cvttps_epi32(_mm_and_ps(ok, py));
+        const __m128i row02 = _mm_mul_epu32(iy, vW), row13 = _mm_mul_epu32(_mm_srli_epi64(iy, 32), vW);
+        _mm_store_si128(reinterpret_cast<__m128i*>(&c.idx[p]),
+                        _mm_add_epi64(_mm_unpacklo_epi64(row02, row13), _mm_unpacklo_epi32(ix, zeroi)));
+        _mm_store_si128(reinterpret_cast<__m128i*>(&c.idx[p + 2]),
+                        _mm_add_epi64(_mm_unpackhi_epi64(row02, row13), _mm_unpackhi_epi32(ix, zeroi)));
+        // Lanes past the chunk's end hold an earlier point's pixel: a harmless prefetch.
+        for (int l = 0; l < 4; ++l)
+            __builtin_prefetch(&cx.texels[size_t(c.idx[p + l])]);
+    }
+#else
+    for (int p = 0; p < c.n; ++p) {
+        const float dq = -c.qz[p];
+        float px, py;
+        bool ok;
+        if constexpr (Ortho) {
+            px = cx.cx + cx.fx * c.qx[p];
+            py = cx.cy - cx.fy * c.qy[p];
+            ok = true;
+        } else {
+            const float inv = 1.0f / dq;
+            px = cx.cx + cx.fx * c.qx[p] * inv;
+            py = cx.cy - cx.fy * c.qy[p] * inv;
+            ok = dq > 0;  // behind the camera: nothing on screen can hide it
+        }
+        ok = ok && px >= 0 && py >= 0 && px < cx.width_f && py < cx.height_f;
+        const int ix = int(ok ? px : 0.0f), iy = int(ok ? py : 0.0f);
+        c.idx[p] = std::int64_t(iy) * W + std::int64_t(ix);
+        on |= std::uint64_t(ok) << p;
+    }
+#endif
+#if !SSDO_SSE2
+    for (int p = 0; p < c.n; ++p)
+        __builtin_prefetch(&cx.texels[size_t(c.idx[p])]);
+#endif
+    return on;
+}
+
+#if SSDO_AVX2
+// locate_points, eight points at a time: the same operations lane by lane.
+template <bool Ortho>
+SSDO_TARGET_AVX2 std::uint64_t locate_points_avx2(const Context& cx, Chunk& c)
+{
+    std::uint64_t on = 0;
+    const __m256 sign = _mm256_set1_ps(-0.0f), zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+    const __m256 vcx = _mm256_set1_ps(cx.cx), vcy = _mm256_set1_ps(cx.cy);
+    const __m256 vfx = _mm256_set1_ps(cx.fx), vfy = _mm256_set1_ps(cx.fy);
+    const __m256 vw = _mm256_set1_ps(cx.width_f), vh = _mm256_set1_ps(cx.height_f);
+    const __m256i vW = _mm256_set1_epi64x(cx.frame.width);
+    for (int p = 0; p < c.n; p += 8) {
+        const __m256 qx = _mm256_load_ps(&c.qx[p]), qy = _mm256_load_ps(&c.qy[p]), qz = _mm256_load_ps(&c.qz[p]);
+        const __m256 dq = _mm256_xor_ps(qz, sign);
+        __m256 px, py, ok;
+        if constexpr (Ortho) {
+            px = _mm256_add_ps(vcx, _mm256_mul_ps(vfx, qx));
+            py = _mm256_sub_ps(vcy, _mm256_mul_ps(vfy, qy));
+            ok = _mm256_cmp_ps(px, zero, _CMP_GE_OS);
+        } else {
+            const __m256 inv = _mm256_div_ps(one, dq);
+            px = _mm256_add_ps(vcx, _mm256_mul_ps(_mm256_mul_ps(vfx, qx), inv));
+            py = _mm256_sub_ps(vcy, _mm256_mul_ps(_mm256_mul_ps(vfy, qy), inv));
+            ok = _mm256_and_ps(_mm256_cmp_ps(dq, zero, _CMP_GT_OS), _mm256_cmp_ps(px, zero, _CMP_GE_OS));
+        }
+        ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(py, zero, _CMP_GE_OS),
+                                             _mm256_and_ps(_mm256_cmp_ps(px, vw, _CMP_LT_OS),
+                                                           _mm256_cmp_ps(py, vh, _CMP_LT_OS))));
+        on |= std::uint64_t(unsigned(_mm256_movemask_ps(ok))) << p;
+        const __m256i ix = _mm256_cvttps_epi32(_mm256_and_ps(ok, px)), iy = _mm256_cvttps_epi32(_mm256_and_ps(ok, py));
+        // iy·W + ix in 64 bits, four lanes at a time (iy, ix ≥ 0).
+        const __m128i ix0 = _mm256_castsi256_si128(ix), ix1 = _mm256_extracti128_si256(ix, 1);
+        const __m128i iy0 = _mm256_castsi256_si128(iy), iy1 = _mm256_extracti128_si256(iy, 1);
+        const __m256i i0 = _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepu32_epi64(iy0), vW), _mm256_cvtepu32_epi64(ix0));
+        const __m256i i1 = _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepu32_epi64(iy1), vW), _mm256_cvtepu32_epi64(ix1));
+        _mm256_store_si256(reinterpret_cast<__m256i*>(&c.idx[p]), i0);
+        _mm256_store_si256(reinterpret_cast<__m256i*>(&c.idx[p + 4]), i1);
+        for (int l = 0; l < 8; ++l)
+            __builtin_prefetch(&cx.texels[size_t(c.idx[p + l])]);
+    }
+    return on;
+}
+#endif
+
+// Stage 1: the chunk's points, projected, their texels prefetched.
+#if SSDO_AVX2
+// Stage 1's points, eight directions at a time, step-major: the same operations as the
+// SSE2 form below, per lane. The directions are done last group first, so that a partial
+// group's lanes past the chunk's directions (written into the next step's first entries)
+// are overwritten by the full groups after it.
+SSDO_TARGET_AVX2 void project_points_avx2(const Context& cx, const PixelState& ps, Chunk& c)
+{
+    const int K = cx.s.line_steps, nd = c.j1 - c.j0;
+    const bool pow2 = (K & (K - 1)) == 0;  // as in project_chunk: then x·(1/K) is x/K
+    const __m256 vr = _mm256_set1_ps(cx.s.radius), vK = _mm256_set1_ps(float(K));
+    const __m256 vinvK = _mm256_set1_ps(1.0f / float(K)), unit = _mm256_set1_ps(1.0f / 16777216.0f);
+    const __m256 Tx = _mm256_set1_ps(ps.T.x), Ty = _mm256_set1_ps(ps.T.y), Tz = _mm256_set1_ps(ps.T.z);
+    const __m256 Bx = _mm256_set1_ps(ps.B.x), By = _mm256_set1_ps(ps.B.y), Bz = _mm256_set1_ps(ps.B.z);
+    const __m256 Nx = _mm256_set1_ps(ps.N.x), Ny = _mm256_set1_ps(ps.N.y), Nz = _mm256_set1_ps(ps.N.z);
+    const __m256 Px = _mm256_set1_ps(ps.P.x), Py = _mm256_set1_ps(ps.P.y), Pz = _mm256_set1_ps(ps.P.z);
+    const __m256i ph = _mm256_set1_epi32(int(ps.ph)), phc = _mm256_set1_epi32(int((ps.ph << 6) + (ps.ph >> 2)));
+    const __m256i m1 = _mm256_set1_epi32(int(0x7feb352du)), m2 = _mm256_set1_epi32(int(0x846ca68bu));
+    const float *lxp = &cx.pat_x[ps.pat_i], *lyp = &cx.pat_y[ps.pat_i], *lzp = &cx.pat_z[ps.pat_i];
+    for (int g = (nd - 1) / 8 * 8; g >= 0; g -= 8) {
+        const int j = c.j0 + g;
+        const __m256 lx = _mm256_loadu_ps(lxp + j), ly = _mm256_loadu_ps(lyp + j), lz = _mm256_loadu_ps(lzp + j);
+        // w = l.x·T + l.y·B + l.z·N, summed left to right as glm does.
+        const __m256 wx = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, Tx), _mm256_mul_ps(ly, Bx)), _mm256_mul_ps(lz, Nx));
+        const __m256 wy = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, Ty), _mm256_mul_ps(ly, By)), _mm256_mul_ps(lz, Ny));
+        const __m256 wz = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, Tz), _mm256_mul_ps(ly, Bz)), _mm256_mul_ps(lz, Nz));
+        _mm256_storeu_ps(&c.wx[g], wx);
+        _mm256_storeu_ps(&c.wy[g], wy);
+        _mm256_storeu_ps(&c.wz[g], wz);
+        // hash_combine(ph, j) = hash_u32(ph ^ (jitter_hash[j] + (ph << 6) + (ph >> 2))),
+        // in 32-bit lanes (the low half of a lane product is the unsigned product).
+        __m256i h = _mm256_xor_si256(ph, _mm256_add_epi32(
+                                             _mm256_loadu_si256(reinterpret_cast<const __m256i*>(&cx.jitter_hash[size_t(j)])), phc));
+        h = _mm256_xor_si256(h, _mm256_srli_epi32(h, 16));
+        h = _mm256_mullo_epi32(h, m1);
+        h = _mm256_xor_si256(h, _mm256_srli_epi32(h, 15));
+        h = _mm256_mullo_epi32(h, m2);
+        h = _mm256_xor_si256(h, _mm256_srli_epi32(h, 16));
+        const __m256 jitter = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srli_epi32(h, 8)), unit);  // hash_to_unit
+        for (int k = 0; k < K; ++k) {
+            __m256 t = vr;  // the segment's end: t = r exactly
+            if (k + 1 < K) {
+                const __m256 rk = _mm256_mul_ps(vr, _mm256_add_ps(_mm256_set1_ps(float(k)), jitter));
+                t = pow2 ? _mm256_mul_ps(rk, vinvK) : _mm256_div_ps(rk, vK);
+            }
+            const int p = k * nd + g;
+            _mm256_storeu_ps(&c.qx[p], _mm256_add_ps(Px, _mm256_mul_ps(t, wx)));
+            _mm256_storeu_ps(&c.qy[p], _mm256_add_ps(Py, _mm256_mul_ps(t, wy)));
+            _mm256_storeu_ps(&c.qz[p], _mm256_add_ps(Pz, _mm256_mul_ps(t, wz)));
+        }
+    }
+}
+#endif
+
+template <bool Ortho, bool Wide>
 void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
 {
+#if SSDO_AVX2
+    if constexpr (Wide) {
+        project_points_avx2(cx, ps, c);
+        c.on_screen = locate_points_avx2<Ortho>(cx, c) & low_bits(c.n);
+        return;
+    }
+#endif
     const int K = cx.s.line_steps;
     const float r = cx.s.radius;
     int p = 0;
@@ -472,7 +669,7 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
     for (int j = c.j0; j < c.j1; ++j) {
         const glm::vec3& l = ps.pat[j];
         const glm::vec3 w = l.x * ps.T + l.y * ps.B + l.z * ps.N;
-        c.w[j - c.j0] = w;
+        c.wx[j - c.j0] = w.x, c.wy[j - c.j0] = w.y, c.wz[j - c.j0] = w.z;
         // hash_combine(ph, j), with the pixel-independent half hash_u32(j) + φ tabled.
         const std::uint32_t h = hash_u32(ps.ph ^ (cx.jitter_hash[size_t(j)] + (ps.ph << 6) + (ps.ph >> 2)));
         const float jitter = hash_to_unit(h);
@@ -501,76 +698,13 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
             }
         }
     }
-    // Where each point's depth test looks: its pixel, or off screen when the depth buffer
-    // knows nothing there (behind the camera, outside the frame or NaN: call it open).
-    const std::int64_t W = cx.frame.width;
-    std::uint64_t on = 0;
-#if SSDO_SSE2
-    // Four points at a time: the same IEEE operations as the scalar form below, and the
-    // pixel index iy·W + ix in 64 bits (SSE2 has no 32-bit lane product).
-    const __m128 sign = _mm_set1_ps(-0.0f), zero = _mm_setzero_ps();
-    const __m128 vcx = _mm_set1_ps(cx.cx), vcy = _mm_set1_ps(cx.cy), vfx = _mm_set1_ps(cx.fx), vfy = _mm_set1_ps(cx.fy);
-    const __m128 vw = _mm_set1_ps(cx.width_f), vh = _mm_set1_ps(cx.height_f);
-    const __m128i vW = _mm_set1_epi32(int(W)), zeroi = _mm_setzero_si128();
-    for (p = 0; p < c.n; p += 4) {
-        const __m128 qx = _mm_load_ps(&c.qx[p]), qy = _mm_load_ps(&c.qy[p]), qz = _mm_load_ps(&c.qz[p]);
-        const __m128 dq = _mm_xor_ps(qz, sign);
-        __m128 px, py, ok;
-        if constexpr (Ortho) {
-            px = _mm_add_ps(vcx, _mm_mul_ps(vfx, qx));
-            py = _mm_sub_ps(vcy, _mm_mul_ps(vfy, qy));
-            ok = _mm_cmpge_ps(px, zero);
-        } else {
-            const __m128 inv = _mm_div_ps(_mm_set1_ps(1.0f), dq);
-            px = _mm_add_ps(vcx, _mm_mul_ps(_mm_mul_ps(vfx, qx), inv));
-            py = _mm_sub_ps(vcy, _mm_mul_ps(_mm_mul_ps(vfy, qy), inv));
-            ok = _mm_and_ps(_mm_cmpgt_ps(dq, zero), _mm_cmpge_ps(px, zero));  // dq > 0: in front of the camera
-        }
-        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmpge_ps(py, zero), _mm_and_ps(_mm_cmplt_ps(px, vw), _mm_cmplt_ps(py, vh))));
-        on |= std::uint64_t(_mm_movemask_ps(ok)) << p;
-        // Off-screen lanes become pixel (0, 0): a harmless load, masked by on_screen.
-        const __m128i ix = _mm_cvttps_epi32(_mm_and_ps(ok, px)), iy = _mm_cvttps_epi32(_mm_and_ps(ok, py));
-        const __m128i row02 = _mm_mul_epu32(iy, vW), row13 = _mm_mul_epu32(_mm_srli_epi64(iy, 32), vW);
-        _mm_store_si128(reinterpret_cast<__m128i*>(&c.idx[p]),
-                        _mm_add_epi64(_mm_unpacklo_epi64(row02, row13), _mm_unpacklo_epi32(ix, zeroi)));
-        _mm_store_si128(reinterpret_cast<__m128i*>(&c.idx[p + 2]),
-                        _mm_add_epi64(_mm_unpackhi_epi64(row02, row13), _mm_unpackhi_epi32(ix, zeroi)));
-        // Lanes past the chunk's end hold an earlier point's pixel: a harmless prefetch.
-        for (int l = 0; l < 4; ++l)
-            __builtin_prefetch(&cx.texels[size_t(c.idx[p + l])]);
-    }
-#else
-    for (p = 0; p < c.n; ++p) {
-        const float dq = -c.qz[p];
-        float px, py;
-        bool ok;
-        if constexpr (Ortho) {
-            px = cx.cx + cx.fx * c.qx[p];
-            py = cx.cy - cx.fy * c.qy[p];
-            ok = true;
-        } else {
-            const float inv = 1.0f / dq;
-            px = cx.cx + cx.fx * c.qx[p] * inv;
-            py = cx.cy - cx.fy * c.qy[p] * inv;
-            ok = dq > 0;  // behind the camera: nothing on screen can hide it
-        }
-        ok = ok && px >= 0 && py >= 0 && px < cx.width_f && py < cx.height_f;
-        const int ix = int(ok ? px : 0.0f), iy = int(ok ? py : 0.0f);
-        c.idx[p] = std::int64_t(iy) * W + std::int64_t(ix);
-        on |= std::uint64_t(ok) << p;
-    }
-#endif
-    c.on_screen = on & low_bits(c.n);
-#if !SSDO_SSE2
-    for (p = 0; p < c.n; ++p)
-        __builtin_prefetch(&cx.texels[size_t(c.idx[p])]);
-#endif
+    c.on_screen = locate_points<Ortho>(cx, c) & low_bits(c.n);
 }
 
-// Stage 2: the depth tests; per direction, the first occluded point names the sender,
-// whose data the bounce will read (prefetched).
+// The depth tests of a chunk's points: bit p set where point p is occluded (off-screen
+// points and those past c.n: garbage, masked by the caller).
 template <bool Ortho>
-void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
+std::uint64_t test_points(const Context& cx, const Chunk& c)
 {
     std::uint64_t occ = 0;
 #if SSDO_SSE2
@@ -616,8 +750,102 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
     for (int p = 0; p < c.n; ++p)
         occ |= std::uint64_t(test_at<Ortho>(cx, c.qx[p], c.qy[p], c.qz[p], cx.texels[size_t(c.idx[p])])) << p;
 #endif
+    return occ;
+}
+
+#if SSDO_AVX2
+// test_points, eight points at a time: the same operations lane by lane. The texels are
+// loaded as (sz, nx, ny, nz) rows, points p..p+3 in the low halves and p+4..p+7 in the
+// high halves, and transposed within the halves.
+template <bool Ortho>
+SSDO_TARGET_AVX2 std::uint64_t test_points_avx2(const Context& cx, const Chunk& c)
+{
+    std::uint64_t occ = 0;
+    const __m256 sign = _mm256_set1_ps(-0.0f);
+    const __m256 range = _mm256_set1_ps(cx.range_dist), neg_range = _mm256_set1_ps(-cx.range_dist);
+    const __m256 bias_dist = _mm256_set1_ps(cx.bias_dist), ulp = _mm256_set1_ps(1e-5f);
+    const __m256 one = _mm256_set1_ps(1.0f), graze = _mm256_set1_ps(0.01f);
+    for (int p = 0; p < c.n; p += 8) {
+        const DepthTexel* t[8];
+        for (int l = 0; l < 8; ++l)
+            t[l] = &cx.texels[size_t(c.idx[p + l])];
+        const __m256 r0 = _mm256_set_m128(_mm_loadu_ps(&t[4]->sz), _mm_loadu_ps(&t[0]->sz));
+        const __m256 r1 = _mm256_set_m128(_mm_loadu_ps(&t[5]->sz), _mm_loadu_ps(&t[1]->sz));
+        const __m256 r2 = _mm256_set_m128(_mm_loadu_ps(&t[6]->sz), _mm_loadu_ps(&t[2]->sz));
+        const __m256 r3 = _mm256_set_m128(_mm_loadu_ps(&t[7]->sz), _mm_loadu_ps(&t[3]->sz));
+        const __m256 u0 = _mm256_unpacklo_ps(r0, r1), u1 = _mm256_unpackhi_ps(r0, r1);
+        const __m256 u2 = _mm256_unpacklo_ps(r2, r3), u3 = _mm256_unpackhi_ps(r2, r3);
+        const __m256 sz = _mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(1, 0, 1, 0));
+        const __m256 nx = _mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(3, 2, 3, 2));
+        const __m256 ny = _mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(1, 0, 1, 0));
+        const __m256 nz = _mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(3, 2, 3, 2));
+        const __m256 d = _mm256_setr_ps(t[0]->d, t[1]->d, t[2]->d, t[3]->d, t[4]->d, t[5]->d, t[6]->d, t[7]->d);
+        const __m256 qx = _mm256_load_ps(&c.qx[p]), qy = _mm256_load_ps(&c.qy[p]), qz = _mm256_load_ps(&c.qz[p]);
+        const __m256 dq = _mm256_xor_ps(qz, sign);
+        const __m256 gap = _mm256_add_ps(dq, sz);
+        const __m256 in_range =
+            _mm256_and_ps(_mm256_cmp_ps(gap, range, _CMP_LT_OS), _mm256_cmp_ps(gap, neg_range, _CMP_GT_OS));
+        const __m256 bias = _mm256_max_ps(_mm256_mul_ps(ulp, _mm256_andnot_ps(sign, dq)), bias_dist);
+        const __m256 qn =
+            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(qx, nx), _mm256_mul_ps(qy, ny)), _mm256_mul_ps(qz, nz));
+        const __m256 side = _mm256_cmp_ps(_mm256_sub_ps(qn, d), _mm256_xor_ps(bias, sign), _CMP_LT_OS);
+        __m256 cond, hit;
+        if constexpr (Ortho) {
+            const __m256 ds = _mm256_div_ps(
+                _mm256_xor_ps(_mm256_sub_ps(_mm256_sub_ps(d, _mm256_mul_ps(nx, qx)), _mm256_mul_ps(ny, qy)), sign), nz);
+            cond = _mm256_cmp_ps(_mm256_mul_ps(nz, nz), graze, _CMP_GT_OS);
+            hit = _mm256_cmp_ps(_mm256_sub_ps(dq, ds), bias, _CMP_GT_OS);
+        } else {
+            const __m256 ts = _mm256_div_ps(d, qn);
+            const __m256 q2 =
+                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(qx, qx), _mm256_mul_ps(qy, qy)), _mm256_mul_ps(qz, qz));
+            cond = _mm256_cmp_ps(_mm256_mul_ps(qn, qn), _mm256_mul_ps(graze, q2), _CMP_GT_OS);
+            hit = _mm256_cmp_ps(_mm256_mul_ps(_mm256_sub_ps(one, ts), dq), bias, _CMP_GT_OS);
+        }
+        const __m256 o =
+            _mm256_and_ps(in_range, _mm256_or_ps(_mm256_and_ps(cond, hit), _mm256_andnot_ps(cond, side)));
+        occ |= std::uint64_t(unsigned(_mm256_movemask_ps(o))) << p;
+    }
+    return occ;
+}
+#endif
+
+// Stage 2: the depth tests; per direction, the first occluded point names the sender,
+// whose data the bounce will read (prefetched).
+template <bool Ortho, bool Wide>
+void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
+{
+    std::uint64_t occ;
+#if SSDO_AVX2
+    if constexpr (Wide)
+        occ = test_points_avx2<Ortho>(cx, c);
+    else
+#endif
+        occ = test_points<Ortho>(cx, c);
     c.occluded = occ & c.on_screen;
     const int K = cx.s.line_steps;
+    if constexpr (Wide) {
+        // Step-major points: step k's bits are the directions' row k. Direction by
+        // direction the first occluded step is the lowest row with its bit set.
+        const int nd = c.j1 - c.j0;
+        std::uint64_t open = low_bits(nd);  // the directions no step has occluded yet
+        for (int d = 0; d < nd; ++d)
+            c.sender[d] = -1;
+        for (int k = 0; k < K && open; ++k) {
+            std::uint64_t first = (c.occluded >> (k * nd)) & open;
+            open &= ~first;
+            for (; first; first &= first - 1) {
+                const int d = __builtin_ctzll(first);
+                ps.tests += std::uint64_t(k + 1);  // as below: up to the first hit
+                const std::int64_t j = c.idx[k * nd + d];
+                c.sender[d] = j;
+                if (cx.senders)
+                    __builtin_prefetch(&cx.senders[size_t(j)]);
+            }
+        }
+        ps.tests += std::uint64_t(K) * std::uint64_t(__builtin_popcountll(open));
+        return;
+    }
     const std::uint64_t per_dir = low_bits(K);
     for (int d = 0, p = 0; d < c.j1 - c.j0; ++d, p += K) {
         const std::uint64_t bits = (c.occluded >> p) & per_dir;
@@ -647,12 +875,13 @@ void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
     const glm::vec3 no_hit(0.0f);
     for (int j = c.j0; j < c.j1; ++j) {
         const std::int64_t s = c.sender[j - c.j0];
-        shade_sample(cx, ps, ps.pat[j], c.w[j - c.j0], s >= 0, s >= 0 ? size_t(s) : 0, no_hit);
+        const int d = j - c.j0;
+        shade_sample(cx, ps, ps.pat[j], glm::vec3(c.wx[d], c.wy[d], c.wz[d]), s >= 0, s >= 0 ? size_t(s) : 0, no_hit);
     }
 }
 
 // Every valid pixel of tile t, through the pipeline.
-template <bool Ortho>
+template <bool Ortho, bool Wide>
 void estimate_tile(const Context& cx, const Tile& t, const Outputs& out, Counters& cnt)
 {
     const Frame& f = cx.frame;
@@ -684,7 +913,7 @@ void estimate_tile(const Context& cx, const Tile& t, const Outputs& out, Counter
         c.j1 = std::min(cx.spp, j + per_chunk);
         c.n = (c.j1 - c.j0) * K;
         c.last = c.j1 == cx.spp;
-        project_chunk<Ortho>(cx, ring[c.slot], c);
+        project_chunk<Ortho, Wide>(cx, ring[c.slot], c);
         j = c.last ? 0 : c.j1;
         if (c.last)
             ++x;
@@ -699,7 +928,7 @@ void estimate_tile(const Context& cx, const Tile& t, const Outputs& out, Counter
             more = false;
         while (tested < made - (more ? 1 : 0)) {
             Chunk& c = chunks[tested++ % 3];
-            test_chunk<Ortho>(cx, ring[c.slot], c);
+            test_chunk<Ortho, Wide>(cx, ring[c.slot], c);
         }
         while (shaded < tested - (more ? 1 : 0)) {
             const Chunk& c = chunks[shaded++ % 3];
@@ -711,6 +940,29 @@ void estimate_tile(const Context& cx, const Tile& t, const Outputs& out, Counter
             return;
     }
 }
+
+#if SSDO_AVX2
+// The tile loop with the AVX2 kernels, and everything it calls inlined here (flatten) and
+// so compiled for AVX2 too: three-operand VEX forms instead of register copies.
+template <bool Ortho>
+SSDO_TARGET_AVX2 __attribute__((flatten)) void estimate_tile_avx2(const Context& cx, const Tile& t,
+                                                                  const Outputs& out, Counters& cnt)
+{
+    estimate_tile<Ortho, true>(cx, t, out, cnt);
+}
+#endif
+
+template <bool Ortho>
+void estimate_tile_any(const Context& cx, const Tile& t, const Outputs& out, Counters& cnt)
+{
+#if SSDO_AVX2
+    if (cx.wide)
+        return estimate_tile_avx2<Ortho>(cx, t, out, cnt);
+#endif
+    estimate_tile<Ortho, false>(cx, t, out, cnt);
+}
+
+std::atomic<bool> g_allow_wide{true};
 
 using detail::clamp_finite;
 using detail::kMaxLight;
@@ -732,7 +984,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     }
 
     Context cx{frame, s, env, false, false, false, false, false, {0, 0, 0}, 0, 0, 0, 0, 0, 0,
-               false, 0, 0, 0, 0, 0, 0, {}, {}, nullptr, nullptr, {}, nullptr, nullptr};
+               false, 0, 0, 0, 0, 0, 0, {}, {}, nullptr, nullptr, {}, nullptr, nullptr, false, {}, {}, {}};
     cx.want_ao = (s.effects & kEffectAO) != 0;
     cx.want_direct = (s.effects & kEffectDirect) != 0;
     // The bounce needs the senders' direct radiance: without the AOV there is no effect.
@@ -753,6 +1005,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.cx = float(frame.camera.cx - frame.origin_x), cx.cy = float(frame.camera.cy - frame.origin_y);
     cx.width_f = float(frame.width), cx.height_f = float(frame.height);
     cx.rays = occluders ? &rays : nullptr;
+    cx.wide = detail::wide_kernels_active();
     // The environment pre-filtered to that solid angle, as a table (env_table.h).
     detail::EnvTable env_table;
     if (cx.want_direct && !cx.env_constant) {
@@ -787,9 +1040,13 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
 #if SSDO_SSE2
     cx.last_lane = _mm_castsi128_ps(_mm_setr_epi32(0, 0, 0, -1));
 #endif
-    cx.jitter_hash.resize(size_t(cx.spp));
+    cx.jitter_hash.assign(size_t(cx.spp) + 8, 0u);
     for (int k = 0; k < cx.spp; ++k)
         cx.jitter_hash[size_t(k)] = hash_u32(std::uint32_t(k)) + 0x9e3779b9u;
+    for (auto* v : {&cx.pat_x, &cx.pat_y, &cx.pat_z})
+        v->assign(cx.pattern.size() + 8, 0.0f);
+    for (size_t i = 0; i < cx.pattern.size(); ++i)
+        cx.pat_x[i] = cx.pattern[i].x, cx.pat_y[i] = cx.pattern[i].y, cx.pat_z[i] = cx.pattern[i].z;
 
     const int W = frame.width, H = frame.height;
     const size_t n = frame.pixels();
@@ -846,9 +1103,9 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                           cx.want_indirect ? indirect.data() : nullptr, cx.want_bent ? bent.data() : nullptr};
         if (!cx.rays) {
             if (cx.ortho)
-                estimate_tile<true>(cx, t, out, cnt);
+                estimate_tile_any<true>(cx, t, out, cnt);
             else
-                estimate_tile<false>(cx, t, out, cnt);
+                estimate_tile_any<false>(cx, t, out, cnt);
             return;
         }
         // Embree traversal slows down by orders of magnitude on denormals, and workers do
@@ -933,6 +1190,22 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
 }
 
 }  // namespace
+
+namespace detail {
+
+void allow_wide_kernels(bool allow) { g_allow_wide = allow; }
+
+bool wide_kernels_active()
+{
+#if SSDO_AVX2
+    static const bool has_avx2 = __builtin_cpu_supports("avx2");
+    return has_avx2 && g_allow_wide;
+#else
+    return false;
+#endif
+}
+
+}  // namespace detail
 
 Status compute(Result& dst, const Frame& frame, const Environment& env, const Settings& settings, int nthreads,
                Counters* counters)

@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
 // Estimator tests against closed forms on analytic scenes (tests/analytic_scene.h).
 #include <ssdo/compute.h>
+#include <ssdo/scene.h>
 
 #include "analytic_scene.h"
+#include "estimate/kernels.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 using namespace ssdo;
 using ssdo_test::analytic_frame;
@@ -217,6 +220,64 @@ TEST(Estimate, BitIdenticalOnAnyThreadCount)
     EXPECT_EQ(a.ao, c.ao);
     EXPECT_EQ(a.indirect, b.indirect);
     EXPECT_EQ(a.direct, c.direct);
+}
+
+// The AVX2 kernels promise the SSE2 kernels' bits (estimate/kernels.h): every layer,
+// every counter, perspective and orthographic, at sample and step counts that fill their
+// eight-lane groups and ones that leave them partial.
+TEST(Estimate, WideKernelsGiveTheSameBits)
+{
+    if (!detail::wide_kernels_active())
+        GTEST_SKIP() << "this CPU has no AVX2: only the SSE2 kernels run";
+    Scene scene;
+    SceneRender render;
+    Frame persp;
+    ASSERT_TRUE(make_builtin_scene(scene, "cornell", 96, 72));
+    ASSERT_TRUE(render_scene(render, scene));
+    ASSERT_TRUE(scene_frame(persp, render, scene));
+    Frame ortho = persp;  // the same buffers read through an orthographic camera
+    ortho.camera.projection = Camera::Projection::Orthographic;
+    ortho.camera.fx = ortho.camera.fy = 20.0;
+    std::vector<float> px(32 * 16 * 3);
+    for (size_t i = 0; i < px.size(); ++i)
+        px[i] = 0.1f + float(i % 97) / 50.0f;
+    Environment map;
+    ASSERT_TRUE(Environment::from_pixels(32, 16, std::move(px), Environment::Up::Y, 0, map));
+
+    auto same = [](const std::vector<float>& a, const std::vector<float>& b) {
+        return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
+    };
+    struct Case {
+        int samples, interleave, line_steps;
+    };
+    for (const Case c : {Case{64, 2, 4}, Case{28, 2, 3}, Case{7, 1, 1}, Case{256, 1, 8}, Case{50, 1, 5}})
+        for (const Frame* f : {&persp, &ortho})
+            for (const bool use_map : {true, false}) {
+                Settings s;
+                s.samples = c.samples, s.interleave = c.interleave, s.line_steps = c.line_steps;
+                s.radius = 0.8f;
+                s.bent_normals = true;
+                const Environment sky = use_map ? map : Environment::constant(0.6f, 0.7f, 0.9f);
+                Result wide, narrow;
+                Counters cw, cn;
+                detail::allow_wide_kernels(true);
+                ASSERT_TRUE(compute(wide, *f, sky, s, 2, &cw));
+                detail::allow_wide_kernels(false);
+                const Status st = compute(narrow, *f, sky, s, 2, &cn);
+                detail::allow_wide_kernels(true);
+                ASSERT_TRUE(st) << st.message();
+                const std::string what = "samples " + std::to_string(c.samples) + ", steps " +
+                                         std::to_string(c.line_steps) + (f == &ortho ? ", ortho" : ", persp") +
+                                         (use_map ? ", map" : ", constant");
+                EXPECT_TRUE(same(wide.ao, narrow.ao)) << what;
+                EXPECT_TRUE(same(wide.direct, narrow.direct)) << what;
+                EXPECT_TRUE(same(wide.indirect, narrow.indirect)) << what;
+                EXPECT_TRUE(same(wide.bent, narrow.bent)) << what;
+                EXPECT_TRUE(same(wide.beauty, narrow.beauty)) << what;
+                EXPECT_EQ(cw.depth_tests, cn.depth_tests) << what;
+                EXPECT_EQ(cw.env_lookups, cn.env_lookups) << what;
+                EXPECT_GT(cw.depth_tests, 0u) << what;
+            }
 }
 
 TEST(Estimate, MultibounceFitMatchesPaper)
