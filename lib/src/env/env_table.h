@@ -59,10 +59,20 @@ public:
 
     bool empty() const { return rgb_.empty(); }
 
+    /// Where a look-up reads: its texel block's first texel and the bilinear weights.
+    struct Tap {
+        const float* a = nullptr;
+        float tx = 0, ty = 0;
+    };
+
     /// Radiance from world direction (x, y, z), any non-zero finite length. Bilinear in
     /// the octahedral map (no trigonometry: one division). A zero or non-finite
     /// direction gives the texel at the map's centre (+y).
-    void lookup(float x, float y, float z, float out[3]) const
+    void lookup(float x, float y, float z, float out[3]) const { fetch(tap(x, y, z), out); }
+
+    /// lookup() in two halves, for a caller that finds the taps of many look-ups first
+    /// and prefetches them (the table is larger than the first two cache levels).
+    Tap tap(float x, float y, float z) const
     {
         const float ax = std::fabs(x), ay = std::fabs(y), az = std::fabs(z);
         const float l1 = ax + ay + az;
@@ -84,9 +94,24 @@ public:
         if (!(fy >= 0))
             fy = half;
         const int x0 = int(fx), y0 = int(fy);
-        const float tx = fx - float(x0), ty = fy - float(y0);
-        const float* a = &rgb_[3 * (size_t(y0) * size_t(stride_) + size_t(x0))];
+        return {&rgb_[3 * (size_t(y0) * size_t(stride_) + size_t(x0))], fx - float(x0), fy - float(y0)};
+    }
+
+    /// Asks the cache for the texels a tap reads (two rows of two RGB texels).
+    void prefetch(const Tap& t) const
+    {
+        const float* c = t.a + 3 * size_t(stride_);
+        __builtin_prefetch(t.a);
+        __builtin_prefetch(t.a + 5);
+        __builtin_prefetch(c);
+        __builtin_prefetch(c + 5);
+    }
+
+    void fetch(const Tap& t, float out[3]) const
+    {
+        const float* a = t.a;
         const float* c = a + 3 * size_t(stride_);
+        const float tx = t.tx, ty = t.ty;
         for (int k = 0; k < 3; ++k)
             out[k] = (a[k] * (1 - tx) + a[3 + k] * tx) * (1 - ty) + (c[k] * (1 - tx) + c[3 + k] * tx) * ty;
     }

@@ -357,9 +357,17 @@ void begin_pixel(const Context& cx, int x, int y, const PatternParams& pp, Pixel
     ps.pat = &cx.pattern[ps.pat_i];
 }
 
-// Adds what one direction found: l its local direction, w the same in camera space.
+// The environment table's tap of open direction l (environment map only).
+inline detail::EnvTable::Tap env_tap(const Context& cx, const PixelState& ps, const glm::vec3& l)
+{
+    const glm::vec3 ww = l.x * ps.Tw + l.y * ps.Bw + l.z * ps.Nw;
+    return cx.env_table->tap(ww.x, ww.y, ww.z);
+}
+
+// Adds what one direction found: l its local direction, w the same in camera space, tap
+// (open directions under a map; else null) where its environment look-up reads.
 inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, const glm::vec3& w, bool occluded,
-                         size_t sender, const glm::vec3& hit)
+                         size_t sender, const glm::vec3& hit, const detail::EnvTable::Tap* tap)
 {
     const Frame& f = cx.frame;
     if (!occluded) {
@@ -370,9 +378,8 @@ inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, 
             // Cosine-weighted sampling (pdf cos θ/π) turns eq. (1)'s
             // Σ ρ/π L_in V cos θ Δω into the mean of L_in·V; ρ is left out
             // (albedo-free layer). L_in is pre-filtered to one sample's solid angle.
-            const glm::vec3 ww = l.x * ps.Tw + l.y * ps.Bw + l.z * ps.Nw;
             float L[3];
-            cx.env_table->lookup(ww.x, ww.y, ww.z, L);
+            cx.env_table->fetch(tap ? *tap : env_tap(cx, ps, l), L);
             ++ps.lookups;
             ps.dir_sum += glm::vec3(L[0], L[1], L[2]);
         }
@@ -440,6 +447,36 @@ void end_pixel(const Context& cx, const PixelState& ps, const Outputs& out, Coun
     cnt.pixels_estimated += 1;
 }
 
+// The pixels of an open tile (TileSkip::open: every sample is provably open) whose
+// outputs need the sample directions — an environment map's look-ups, bent normals. No
+// depth test is made; each pixel's directions are shaded as open in the order sampling
+// shades them, so the result is the same bits. Counted as skipped (no samples taken),
+// with the look-ups it made.
+void shade_open_tile(const Context& cx, const Tile& t, const Outputs& out, Counters& cnt)
+{
+    const Frame& f = cx.frame;
+    TilePattern pattern(cx, t);
+    Counters made;
+    std::uint64_t n = 0;
+    const glm::vec3 no_hit(0.0f);
+    PixelState ps;
+    for (int y = t.y0; y < t.y1; ++y)
+        for (int x = t.x0; x < t.x1; ++x) {
+            if (!f.valid[size_t(y) * size_t(f.width) + size_t(x)])
+                continue;
+            begin_pixel(cx, x, y, pattern.at(x, y), ps);
+            for (int j = 0; j < cx.spp; ++j) {
+                const glm::vec3& l = ps.pat[j];
+                shade_sample(cx, ps, l, l.x * ps.T + l.y * ps.B + l.z * ps.N, false, 0, no_hit, nullptr);
+            }
+            end_pixel(cx, ps, out, made);
+            ++n;
+        }
+    cnt.env_lookups += made.env_lookups;
+    cnt.tiles_skipped += 1;
+    cnt.pixels_skipped += n;
+}
+
 // One pixel with ray-cast visibility (peel): one ray per direction, nothing to pipeline.
 void estimate_pixel_rays(const Context& cx, int x, int y, const Outputs& out, Counters& cnt)
 {
@@ -452,7 +489,7 @@ void estimate_pixel_rays(const Context& cx, int x, int y, const Outputs& out, Co
         glm::vec3 hit(0.0f);
         ++ps.rays;
         const bool occluded = cx.rays->trace(ps.P, ps.N, w, cx.want_indirect, sender, hit);
-        shade_sample(cx, ps, l, w, occluded, sender, hit);
+        shade_sample(cx, ps, l, w, occluded, sender, hit, nullptr);
     }
     end_pixel(cx, ps, out, cnt);
 }
@@ -472,6 +509,7 @@ struct Chunk {
     alignas(32) std::int64_t idx[kChunkProbes + 8];  // the pixel each point tests (0 where off screen)
     float wx[kChunkProbes + 8], wy[kChunkProbes + 8], wz[kChunkProbes + 8];  // the directions, camera space
     std::int64_t sender[kChunkProbes];           // per direction: the first occluded point's pixel, or −1
+    detail::EnvTable::Tap tap[kChunkProbes];     // per open direction under a map: its look-up's tap
 };
 
 // Where each point's depth test looks: its pixel, or off screen when the depth buffer
@@ -810,8 +848,22 @@ SSDO_TARGET_AVX2 std::uint64_t test_points_avx2(const Context& cx, const Chunk& 
 }
 #endif
 
+// Under an environment map, the open directions' look-ups are found here and their
+// texels prefetched, and read a chunk later in stage 3: the table is ~1 MB at the
+// defaults, and the look-ups land all over it.
+inline void tap_open_directions(const Context& cx, const PixelState& ps, Chunk& c)
+{
+    if (!cx.env_table)
+        return;
+    for (int d = 0; d < c.j1 - c.j0; ++d)
+        if (c.sender[d] < 0) {
+            c.tap[d] = env_tap(cx, ps, ps.pat[c.j0 + d]);
+            cx.env_table->prefetch(c.tap[d]);
+        }
+}
+
 // Stage 2: the depth tests; per direction, the first occluded point names the sender,
-// whose data the bounce will read (prefetched).
+// whose data the bounce will read (prefetched), and the open ones' environment look-ups.
 template <bool Ortho, bool Wide>
 void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
 {
@@ -844,6 +896,7 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
             }
         }
         ps.tests += std::uint64_t(K) * std::uint64_t(__builtin_popcountll(open));
+        tap_open_directions(cx, ps, c);
         return;
     }
     const std::uint64_t per_dir = low_bits(K);
@@ -861,6 +914,7 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
         if (cx.senders)
             __builtin_prefetch(&cx.senders[size_t(j)]);
     }
+    tap_open_directions(cx, ps, c);
 }
 
 // Stage 3: what each direction found, added in direction order.
@@ -876,7 +930,8 @@ void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
     for (int j = c.j0; j < c.j1; ++j) {
         const std::int64_t s = c.sender[j - c.j0];
         const int d = j - c.j0;
-        shade_sample(cx, ps, ps.pat[j], glm::vec3(c.wx[d], c.wy[d], c.wz[d]), s >= 0, s >= 0 ? size_t(s) : 0, no_hit);
+        shade_sample(cx, ps, ps.pat[j], glm::vec3(c.wx[d], c.wy[d], c.wz[d]), s >= 0, s >= 0 ? size_t(s) : 0, no_hit,
+                     &c.tap[d]);
     }
 }
 
@@ -1092,15 +1147,18 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     // Plan rule: a tile where no occluder can lie within r_max is not sampled; its open
     // result is written directly (the rule and its proof: estimate/tile_skip.cpp).
     detail::TileSkip skip;
-    skip.init(frame, s, env, cx.want_direct, cx.want_bent, cx.rays != nullptr, tile, nthreads);
+    skip.init(frame, s, env, cx.want_direct, cx.rays != nullptr, tile, nthreads);
     parallel_for_tiles(W, H, tile, nthreads, [&](const Tile& t) {
         Counters& cnt = tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)];
-        if (skip.open(t)) {
-            skip.fill(t, ao, direct, cnt);
-            return;
-        }
         const Outputs out{ao.data(), cx.want_direct && !cx.env_constant ? direct.data() : nullptr,
                           cx.want_indirect ? indirect.data() : nullptr, cx.want_bent ? bent.data() : nullptr};
+        if (skip.open(t)) {
+            if (out.direct || out.bent)
+                shade_open_tile(cx, t, out, cnt);
+            else
+                skip.fill(t, ao, direct, cnt);
+            return;
+        }
         if (!cx.rays) {
             if (cx.ortho)
                 estimate_tile_any<true>(cx, t, out, cnt);

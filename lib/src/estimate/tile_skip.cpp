@@ -44,10 +44,13 @@
 // margins in (B) are ten times the rounding bounds; the test of ssdo_test / plan_test
 // compares skipping on and off bit for bit on planes, corners and spheres.
 //
+// Bent normals and an environment map's direct light need each sample's direction: there
+// compute() still takes a skipped tile's directions, as open, for their look-ups and sums
+// (ssdo.cpp, shade_open_tile), and only the depth tests are saved.
+//
 // When the shortcut is not taken at all: ray-cast visibility (occluders may hide where
 // the depth buffer shows nothing), orthographic cameras (the argument above is for the
-// perspective test), bent normals or an environment map (their outputs need the sample
-// directions: the cheap way would not give the same bits), a zero bias (no margin).
+// perspective test), a zero bias (no margin).
 // A tile is also sampled when checking it could cost more than sampling it (a huge
 // footprint), and an all-background tile is not counted (there is nothing to skip).
 #include "estimate/tile_skip.h"
@@ -76,13 +79,12 @@ inline double dist3(const double a[3], const double b[3])
 }
 }  // namespace
 
-void TileSkip::init(const Frame& frame, const Settings& s, const Environment& env, bool want_direct, bool want_bent,
+void TileSkip::init(const Frame& frame, const Settings& s, const Environment& env, bool want_direct,
                     bool ray_visibility, int tile, int nthreads)
 {
     f_ = &frame;
     tile_ = tile;
-    enabled_ = tile_skip_enabled() && !ray_visibility && !want_bent && (!want_direct || env.is_constant()) &&
-               frame.camera.projection == Camera::Projection::Perspective && s.bias > 0 && s.radius > 0;
+    enabled_ = tile_skip_enabled() && !ray_visibility && frame.camera.projection == Camera::Projection::Perspective && s.bias > 0 && s.radius > 0;
     if (!enabled_)
         return;
     want_direct_ = want_direct;

@@ -27,11 +27,10 @@ bool tile_skip_enabled();
 class TileSkip {
 public:
     /// Decides whether the shortcut can apply under these settings at all (it cannot with
-    /// ray-cast visibility, an orthographic camera, bent normals or an environment map —
-    /// see tile_skip.cpp), and remembers what the open result is. `tile` is the tile size
-    /// of compute()'s loop.
-    void init(const Frame& frame, const Settings& s, const Environment& env, bool want_direct, bool want_bent,
-              bool ray_visibility, int tile, int nthreads);
+    /// ray-cast visibility, an orthographic camera or a zero bias — see tile_skip.cpp),
+    /// and remembers what the open result is. `tile` is the tile size of compute()'s loop.
+    void init(const Frame& frame, const Settings& s, const Environment& env, bool want_direct, bool ray_visibility,
+              int tile, int nthreads);
 
     /// True when every sample of every foreground pixel of `t` is open (the rule of
     /// tile_skip.cpp). Pure function of the frame and settings: thread-count independent.
@@ -41,6 +40,8 @@ public:
     /// estimate_pixel() gives when all spp samples are open: AO = spp · (1/spp), direct =
     /// AO · L of the constant environment (when `direct` is allocated; compute() makes it
     /// from the blurred AO afterwards), indirect 0 (already zero) — and counts the tile.
+    /// Not for an environment map or bent normals: their open result needs the sample
+    /// directions (compute() shades those tiles' directions instead).
     void fill(const Tile& t, std::vector<float>& ao, std::vector<float>& direct, Counters& cnt) const;
 
 private:

@@ -317,30 +317,53 @@ TEST(Plan, TilesNearOccludersAreSampled)
     EXPECT_LT(min_ao, 0.9f) << "the sphere's contact must stay occluded";
 }
 
-TEST(Plan, NoTileSkippingWhereTheShortcutWouldNotBeExact)
+TEST(Plan, OpenTilesUnderAMapOrWithBentNormalsSkipOnlyTheDepthTests)
 {
-    ssdo_test::Plane floor{{0, 1, 0}, -2.0};
-    const Frame f = ssdo_test::analytic_frame(128, 96, 60, {floor});
-    Counters c;
-    // An environment map: the direct light needs every sample direction's look-up.
+    // An environment map's direct light and bent normals need every open direction: a
+    // skipped tile still takes its directions (as open) but makes no depth test, and the
+    // result is the same bits as sampling it. Checked on the open floor and on a scene
+    // with occluders (a corner and a sphere), where only some tiles are skipped.
     Environment map;
     std::vector<float> px(8 * 4 * 3);
     for (size_t i = 0; i < px.size(); ++i)
         px[i] = 0.1f + 0.05f * float(i % 7);
     ASSERT_TRUE(Environment::from_pixels(8, 4, px, Environment::Up::Y, 0, map));
-    expect_skip_equals_full(f, map, Settings{}, c, "environment map");
-    EXPECT_EQ(c.tiles_skipped, 0u);
-    EXPECT_GT(c.env_lookups, 0u);
-    // ...unless the direct light is not asked for.
-    Settings ao;
-    ao.effects = kEffectAO;
-    expect_skip_equals_full(f, map, ao, c, "environment map, ao only");
-    EXPECT_GT(c.tiles_skipped, 0u);
-    // Bent normals are the mean open direction: they need the directions too.
-    Settings bent;
-    bent.bent_normals = true;
-    expect_skip_equals_full(f, Environment::constant(1, 1, 1), bent, c, "bent normals");
-    EXPECT_EQ(c.tiles_skipped, 0u);
+    ssdo_test::Plane floor{{0, 1, 0}, -2.0};
+    ssdo_test::Plane wall{{0, 0, 1}, -14.0};
+    floor.radiance[0] = floor.radiance[1] = floor.radiance[2] = 1.0f;
+    ssdo_test::Sphere ball{{0.5, -1.4, -5.0}, 0.6};
+    ball.radiance[1] = 2.0f;
+    const Frame open = ssdo_test::analytic_frame(128, 96, 60, {floor});
+    const Frame busy = ssdo_test::analytic_frame(192, 144, 60, {floor, wall}, {ball});
+    for (const Frame* f : {&open, &busy}) {
+        const std::string where = f == &open ? "open floor" : "floor, wall and sphere";
+        Settings s;
+        s.radius = 0.5f;
+        Counters c;
+        expect_skip_equals_full(*f, map, s, c, where + ", environment map");
+        EXPECT_GT(c.tiles_skipped, 0u) << where;
+        Counters full;
+        {
+            ssdo_test::TileSkipOff guard;
+            Result r;
+            ASSERT_TRUE(compute(r, *f, map, s, 0, &full));
+        }
+        EXPECT_EQ(c.env_lookups, full.env_lookups) << where << ": a skipped pixel still looks up every direction";
+        Settings bent = s;
+        bent.bent_normals = true;
+        expect_skip_equals_full(*f, Environment::constant(1, 1, 1), bent, c, where + ", bent normals");
+        EXPECT_GT(c.tiles_skipped, 0u) << where;
+        bent.effects = kEffectAO;
+        expect_skip_equals_full(*f, map, bent, c, where + ", bent normals, ao only");
+        EXPECT_GT(c.tiles_skipped, 0u) << where;
+    }
+}
+
+TEST(Plan, NoTileSkippingWhereTheShortcutWouldNotBeExact)
+{
+    ssdo_test::Plane floor{{0, 1, 0}, -2.0};
+    const Frame f = ssdo_test::analytic_frame(128, 96, 60, {floor});
+    Counters c;
     // No bias, no margin for rounding.
     Settings nobias;
     nobias.bias = 0;
