@@ -72,6 +72,8 @@ public:
 
     /// lookup() in two halves, for a caller that finds the taps of many look-ups first
     /// and prefetches them (the table is larger than the first two cache levels).
+    /// estimate/ssdo.cpp's tap_open_directions_avx2 does these operations eight lanes at a
+    /// time and must stay their copy (Estimate.WideKernelsGiveTheSameBits checks).
     Tap tap(float x, float y, float z) const
     {
         const float ax = std::fabs(x), ay = std::fabs(y), az = std::fabs(z);
@@ -117,6 +119,10 @@ public:
     }
 
     int resolution() const { return r_; }
+    /// The bordered table's row length in texels, and its RGB floats (for a vector form
+    /// of tap(): estimate/ssdo.cpp).
+    int stride() const { return stride_; }
+    const float* data() const { return rgb_.data(); }
 
 private:
     static constexpr double kPi = 3.14159265358979323846;

@@ -502,6 +502,7 @@ struct Chunk {
     bool last = false;   // the pixel's last chunk
     std::uint64_t on_screen = 0;  // bit p: point p has a pixel to test (else it is open)
     std::uint64_t occluded = 0;   // bit p: point p's depth test found an occluder
+    std::uint64_t open = 0;       // bit d: direction j0 + d is open
     // The points: direction-major (point p = d·K + k) from the SSE2 kernels, step-major
     // (p = k·(j1 − j0) + d) from the AVX2 ones. 8 entries of padding: vector stores past
     // the last point.
@@ -855,12 +856,76 @@ inline void tap_open_directions(const Context& cx, const PixelState& ps, Chunk& 
 {
     if (!cx.env_table)
         return;
-    for (int d = 0; d < c.j1 - c.j0; ++d)
-        if (c.sender[d] < 0) {
-            c.tap[d] = env_tap(cx, ps, ps.pat[c.j0 + d]);
-            cx.env_table->prefetch(c.tap[d]);
-        }
+    for (std::uint64_t m = c.open; m; m &= m - 1) {
+        const int d = __builtin_ctzll(m);
+        c.tap[d] = env_tap(cx, ps, ps.pat[c.j0 + d]);
+        cx.env_table->prefetch(c.tap[d]);
+    }
 }
+
+#if SSDO_AVX2
+// tap_open_directions for the AVX2 kernels: the taps of eight directions at a time,
+// without branches (the fold to the lower hemisphere is taken at random), by env_tap's
+// and EnvTable::tap's operations per lane: the same bits. Every direction's tap is found,
+// only the open ones are prefetched (and read).
+SSDO_TARGET_AVX2 void tap_open_directions_avx2(const Context& cx, const PixelState& ps, Chunk& c)
+{
+    if (!cx.env_table)
+        return;
+    const detail::EnvTable& et = *cx.env_table;
+    const int nd = c.j1 - c.j0;
+    const float R = float(et.resolution());
+    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f), minus_one = _mm256_set1_ps(-1.0f);
+    const __m256 half = _mm256_set1_ps(0.5f * R), hi = _mm256_set1_ps(R + 0.999f), point5 = _mm256_set1_ps(0.5f);
+    const __m256 big = _mm256_set1_ps(3.0e38f), abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256i stride = _mm256_set1_epi32(et.stride()), three = _mm256_set1_epi32(3);
+    const __m256 Tx = _mm256_set1_ps(ps.Tw.x), Ty = _mm256_set1_ps(ps.Tw.y), Tz = _mm256_set1_ps(ps.Tw.z);
+    const __m256 Bx = _mm256_set1_ps(ps.Bw.x), By = _mm256_set1_ps(ps.Bw.y), Bz = _mm256_set1_ps(ps.Bw.z);
+    const __m256 Nx = _mm256_set1_ps(ps.Nw.x), Ny = _mm256_set1_ps(ps.Nw.y), Nz = _mm256_set1_ps(ps.Nw.z);
+    const size_t j0 = ps.pat_i + size_t(c.j0);
+    alignas(32) std::int32_t off[8];
+    alignas(32) float txs[8], tys[8];
+    for (int g = 0; g < nd; g += 8) {
+        const __m256 lx = _mm256_loadu_ps(&cx.pat_x[j0 + size_t(g)]), ly = _mm256_loadu_ps(&cx.pat_y[j0 + size_t(g)]),
+                     lz = _mm256_loadu_ps(&cx.pat_z[j0 + size_t(g)]);
+        // env_tap: ww = l.x·Tw + l.y·Bw + l.z·Nw, left to right.
+        const __m256 x = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, Tx), _mm256_mul_ps(ly, Bx)), _mm256_mul_ps(lz, Nx));
+        const __m256 y = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, Ty), _mm256_mul_ps(ly, By)), _mm256_mul_ps(lz, Ny));
+        const __m256 z = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, Tz), _mm256_mul_ps(ly, Bz)), _mm256_mul_ps(lz, Nz));
+        // EnvTable::tap.
+        const __m256 l1 = _mm256_add_ps(_mm256_add_ps(_mm256_and_ps(x, abs_mask), _mm256_and_ps(y, abs_mask)),
+                                        _mm256_and_ps(z, abs_mask));
+        const __m256 good = _mm256_and_ps(_mm256_cmp_ps(l1, zero, _CMP_GT_OQ), _mm256_cmp_ps(l1, big, _CMP_LT_OQ));
+        __m256 u = _mm256_and_ps(_mm256_div_ps(x, l1), good), v = _mm256_and_ps(_mm256_div_ps(z, l1), good);
+        const __m256 su = _mm256_blendv_ps(one, minus_one, _mm256_cmp_ps(u, zero, _CMP_LT_OQ));
+        const __m256 sv = _mm256_blendv_ps(one, minus_one, _mm256_cmp_ps(v, zero, _CMP_LT_OQ));
+        const __m256 fu = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_and_ps(v, abs_mask)), su);
+        const __m256 fv = _mm256_mul_ps(_mm256_sub_ps(one, _mm256_and_ps(u, abs_mask)), sv);
+        const __m256 lower = _mm256_cmp_ps(y, zero, _CMP_LT_OQ);
+        u = _mm256_blendv_ps(u, fu, lower), v = _mm256_blendv_ps(v, fv, lower);
+        __m256 fx = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(u, one), half), point5);
+        __m256 fy = _mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(v, one), half), point5);
+        // std::clamp(f, 0, hi) is (f < 0 ? 0 : hi < f ? hi : f), NaN passing through; then
+        // a NaN becomes the centre.
+        fx = _mm256_blendv_ps(fx, hi, _mm256_cmp_ps(hi, fx, _CMP_LT_OQ));
+        fx = _mm256_blendv_ps(fx, zero, _mm256_cmp_ps(fx, zero, _CMP_LT_OQ));
+        fy = _mm256_blendv_ps(fy, hi, _mm256_cmp_ps(hi, fy, _CMP_LT_OQ));
+        fy = _mm256_blendv_ps(fy, zero, _mm256_cmp_ps(fy, zero, _CMP_LT_OQ));
+        fx = _mm256_blendv_ps(half, fx, _mm256_cmp_ps(fx, zero, _CMP_GE_OQ));
+        fy = _mm256_blendv_ps(half, fy, _mm256_cmp_ps(fy, zero, _CMP_GE_OQ));
+        const __m256i ix = _mm256_cvttps_epi32(fx), iy = _mm256_cvttps_epi32(fy);
+        _mm256_store_ps(txs, _mm256_sub_ps(fx, _mm256_cvtepi32_ps(ix)));
+        _mm256_store_ps(tys, _mm256_sub_ps(fy, _mm256_cvtepi32_ps(iy)));
+        _mm256_store_si256(reinterpret_cast<__m256i*>(off),
+                           _mm256_mullo_epi32(_mm256_add_epi32(_mm256_mullo_epi32(iy, stride), ix), three));
+        const int n = std::min(8, nd - g);
+        for (int l = 0; l < n; ++l)
+            c.tap[g + l] = detail::EnvTable::Tap{et.data() + off[l], txs[l], tys[l]};
+    }
+    for (std::uint64_t m = c.open; m; m &= m - 1)
+        et.prefetch(c.tap[__builtin_ctzll(m)]);
+}
+#endif
 
 // Stage 2: the depth tests; per direction, the first occluded point names the sender,
 // whose data the bounce will read (prefetched), and the open ones' environment look-ups.
@@ -896,15 +961,20 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
             }
         }
         ps.tests += std::uint64_t(K) * std::uint64_t(__builtin_popcountll(open));
-        tap_open_directions(cx, ps, c);
+        c.open = open;
+#if SSDO_AVX2
+        tap_open_directions_avx2(cx, ps, c);
+#endif
         return;
     }
     const std::uint64_t per_dir = low_bits(K);
+    c.open = 0;
     for (int d = 0, p = 0; d < c.j1 - c.j0; ++d, p += K) {
         const std::uint64_t bits = (c.occluded >> p) & per_dir;
         if (!bits) {
             ps.tests += std::uint64_t(K);
             c.sender[d] = -1;
+            c.open |= std::uint64_t(1) << d;
             continue;
         }
         const int k = __builtin_ctzll(bits);
@@ -920,10 +990,18 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
 // Stage 3: what each direction found, added in direction order.
 void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
 {
-    if (!cx.want_bent && !cx.want_indirect && (!cx.want_direct || cx.env_constant)) {
-        // Only AO: shade_sample() would just count the open directions.
-        for (int j = c.j0; j < c.j1; ++j)
-            ps.open += c.sender[j - c.j0] < 0;
+    if (!cx.want_bent && !cx.want_indirect) {
+        // AO, and the direct light of a map: shade_sample() would only count the open
+        // directions and add their look-ups, in direction order — as here, without a
+        // branch on each direction's outcome.
+        ps.open += __builtin_popcountll(c.open);
+        if (cx.want_direct && !cx.env_constant)
+            for (std::uint64_t m = c.open; m; m &= m - 1) {
+                float L[3];
+                cx.env_table->fetch(c.tap[__builtin_ctzll(m)], L);
+                ++ps.lookups;
+                ps.dir_sum += glm::vec3(L[0], L[1], L[2]);
+            }
         return;
     }
     const glm::vec3 no_hit(0.0f);
