@@ -229,6 +229,20 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
             return failed(job.in, st);
         if (opt.verbosity >= 2)
             std::printf("%s", layers_report.c_str());
+        // --layers-from: the same frame's other files (a deep output, peeled passes); their
+        // layers count as the file's own.
+        for (const std::string& lf : opt.layer_files) {
+            const std::string path =
+                job.sequence && has_frame_pattern(lf) ? expand_frame(lf, job.frame, opt.frame_padding) : lf;
+            std::vector<ssdo::DepthLayer> more;
+            std::string more_report;
+            if (auto st = ssdo::read_depth_layers(more, frame, path, opt.read, &more_report); !st)
+                return failed(path, st.with_context("--layers-from"));
+            if (opt.verbosity >= 2)
+                std::printf("%s", more_report.c_str());
+            for (ssdo::DepthLayer& l : more)
+                file_layers.push_back(std::move(l));
+        }
         // A view brings its own camera: a --camera-matrix given for the frame is not its.
         ssdo::ReadOptions view_read = opt.read;
         view_read.use_camera_pose = false;
@@ -247,11 +261,15 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
         if (mesh)
             why = "auto: --mesh given; ";
         else if (peel == "layers")
-            why = std::string("auto: ") + (file_layers.empty() ? "" : "the file has further depth layers") +
+            why = std::string("auto: ") +
+                  (file_layers.empty()         ? ""
+                   : opt.layer_files.empty() ? "the file has further depth layers"
+                                             : "the file or --layers-from has further depth layers") +
                   (file_layers.empty() || views.empty() ? "" : " and ") + (views.empty() ? "" : "--view given") + "; ";
     }
     std::string visibility = peel == "off" && opt.peel == "auto"
-                                 ? "depth buffer (auto: no --mesh, no further depth layer in the file, no --view)"
+                                 ? "depth buffer (auto: no --mesh, no further depth layer in the file" +
+                                       std::string(opt.layer_files.empty() ? "" : " or --layers-from") + ", no --view)"
                                  : "depth buffer";
     // The plan's ao step names the visibility test: make_plan assumes the depth buffer;
     // say what this run uses instead (the same text goes into ssdo/plan).

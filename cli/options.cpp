@@ -310,6 +310,11 @@ const std::vector<OptionDef>& table()
         {"--view", "FILE", "", "repeatable: another render of the same frame from another camera (its own camera "
                                "from its file; # / %04d follow the frame) whose first layer --peel layers adds",
          [](Options& o, const std::string& v) { o.views.push_back(v); return std::string(); }},
+        {"--layers-from", "FILE", "",
+         "repeatable: another file of the same frame, camera and data window — a renderer's deep output, "
+         "separately peeled passes, a Zback pass (# / %04d follow the frame) — whose further depth layers "
+         "--peel layers adds to the input's own",
+         [](Options& o, const std::string& v) { o.layer_files.push_back(v); return std::string(); }},
         {"--peel-thickness", "W", "0", "thickness of the rebuilt depth layer, world units (0 = a thin surface)",
          [](Options& o, const std::string& v) {
              auto e = parse_float(v, o.peel_thickness, "--peel-thickness");

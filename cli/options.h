@@ -50,6 +50,7 @@ struct Options {
     std::string peel = "auto";  // off | layers | mesh | auto
     float peel_thickness = 0;
     std::vector<std::string> views;  // --view: renders of the same frame from other cameras (--peel layers)
+    std::vector<std::string> layer_files;  // --layers-from: files of the same frame with further depth layers
     bool reference = false;
     int reference_samples = 256;
     // --explain: print the plan; without -o nothing is computed or written

@@ -550,6 +550,31 @@ PYEOF
   "$SSDO" "$T/s.#.exr" --view "$T/v.#.exr" -o "$T/q.#.exr" --effects ao -q 2>/dev/null; [ $? -eq 1 ] || fail "a frame whose view is missing must fail"
   [ -f "$T/q.0001.exr" ] && [ ! -f "$T/q.0002.exr" ] || fail "frame 1 should be written, frame 2 not"
   grep -q "missing.exr" <<<"$err" || fail "the error does not name the view: $err"
+  # --layers-from: the same layer as a renderer's separate deep output (samples Z and Zback,
+  # alpha 1, no flat AOVs), which as an input itself is refused with what to do instead.
+  $PY - "$T/pz.exr" "$T/deep.exr" <<'PYEOF' || fail "writing the deep file"
+import sys, numpy as np, OpenImageIO as oiio
+src, dst = sys.argv[1:3]
+inp = oiio.ImageInput.open(src); spec = inp.spec(); px = inp.read_image("float"); inp.close()
+names = list(spec.channelnames); Z = px[..., names.index("Z")]; Zb = px[..., names.index("Zback")]
+ds = oiio.ImageSpec(spec.width, spec.height, 2, oiio.FLOAT)
+ds.channelnames = ("A", "Z"); ds.alpha_channel = 0; ds.z_channel = 1; ds.deep = True
+for a in spec.extra_attribs:
+    if a.name in ("worldToCamera", "worldToNDC", "screenWindowWidth", "screenWindowCenter"): ds.attribute(a.name, a.type, a.value)
+dd = oiio.DeepData(); dd.init(ds)
+for i, (z, zb) in enumerate(zip(Z.ravel(), Zb.ravel())):
+    zs = [float(v) for v in (z, zb) if np.isfinite(v) and v < 1e9]
+    dd.set_samples(i, len(zs))
+    for k, v in enumerate(zs): dd.set_deep_value(i, 0, k, 1.0); dd.set_deep_value(i, 1, k, v)
+o = oiio.ImageOutput.create(dst); assert o.open(dst, ds); assert o.write_deep_image(dd); o.close()
+PYEOF
+  out=$("$SSDO" "$T/p.exr" --layers-from "$T/deep.exr" -o "$T/deep_out.exr" --effects ao -v) || fail "--layers-from a deep file"
+  grep -q "visibility: peel layers (auto: the file or --layers-from has further depth layers; first layer + 1 file layer" \
+    <<<"$out" || fail "-v does not report the --layers-from layer: $out"
+  err=$("$SSDO" "$T/deep.exr" -o "$T/x.exr" -q 2>&1); [ $? -eq 1 ] || fail "a deep-only input must fail"
+  grep -q "deep.exr: every part is deep" <<<"$err" || fail "the deep-only error does not say so: $err"
+  err=$("$SSDO" "$T/p.exr" --layers-from "$T/nodeep.exr" -o "$T/x.exr" -q 2>&1); [ $? -eq 1 ] || fail "a missing --layers-from must fail"
+  grep -q "nodeep.exr" <<<"$err" || fail "the error does not name the --layers-from file: $err"
   $PY - "$T" <<'PYEOF' || fail "layers / view metadata or errors"
 import sys, OpenImageIO as oiio, numpy as np
 T = sys.argv[1]
@@ -565,6 +590,10 @@ for n in ("first", "layers", "view", "auto"):
 # Measured (whole image): depth buffer 0.071, first layer 0.0436, + Zback 0.0404, + Zback + view 0.0277.
 assert e["layers"] < e["first"] < e["auto"], e
 assert e["view"] < 0.9 * e["layers"], e
+# The deep file's second sample is the Zback channel's depth: the same layer, the same bits.
+d, vis = load("deep_out")
+assert vis.startswith("peel layers (auto: the file or --layers-from"), vis
+assert np.array_equal(d, load("layers")[0]), float(np.abs(d - load("layers")[0]).max())
 PYEOF
 }
 

@@ -280,6 +280,13 @@ TEST(DepthLayers, FileLayersEqualInMemoryLayers)
     ASSERT_EQ(b.size(), 2u) << rep;
     EXPECT_TRUE(same_layer(b[0], mem, 0.0f, why)) << why;
     EXPECT_TRUE(same_layer(b[1], layer_of(f, p.hits.z3, "third"), 0.0f, why)) << why;
+    // The deep file as a frame's own input: it holds no flat AOVs, and the error says that
+    // and what to do instead of "no normal AOV found".
+    Frame from_deep;
+    st = read_frame(from_deep, dir.file("deep.exr"));
+    ASSERT_FALSE(st);
+    EXPECT_NE(st.message().find("deep.exr: every part is deep (1 part"), std::string::npos) << st.message();
+    EXPECT_NE(st.message().find("--layers-from"), std::string::npos) << st.message();
 
     // (c) a separately peeled part holding only Z.
     Flat peel;

@@ -305,6 +305,14 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         rep.sky = map.preset->sky;
     // Auto-detection tried every preset, so the error lists every preset's patterns.
     const io::Preset* shown = map.confidence == "explicit" ? map.preset : nullptr;
+    // A deep-only file (a renderer's deep output) holds samples, not the flat AOVs the
+    // estimate needs: say so and what to do, rather than "no normal AOV" among its channels.
+    if (!parts.empty() && std::all_of(parts.begin(), parts.end(), [](const auto& p) { return p.deep; }))
+        return Status::Error(path + ": every part is deep (" + std::to_string(parts.size()) +
+                             (parts.size() == 1 ? " part" : " parts") + ", channels " + io::list_channels(parts) +
+                             "): ssdo reads the normals and position or depth from a flat render. Give the flat "
+                             "render as the input and this file for its further depth layers (ssdo --layers-from, "
+                             "read_depth_layers()), or flatten it first (oiiotool IN.exr --flatten -o FLAT.exr)");
     if (!map[Role::Normal].found)
         return Status::Error(path + ": no normal AOV found (looked for " +
                              io::describe_patterns(Role::Normal, shown) +
