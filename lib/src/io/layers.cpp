@@ -14,6 +14,7 @@
 
 #include "core/guarded.h"
 #include "io/aov.h"
+#include "io/depth_rules.h"
 #include "io/exr_check.h"
 
 #include <OpenImageIO/deepdata.h>
@@ -212,9 +213,9 @@ void decode_depth(Context& c, std::vector<float>& z, const std::string& what)
     if (!c.encoding_explicit) {
         std::size_t neg = 0, pos = 0;
         for (float v : z)
-            if (std::isfinite(v) && v != 0 && std::fabs(v) < 1e10f)
+            if (io::votes_on_sign(v))
                 (v < 0 ? neg : pos)++;
-        if (neg > 0 && double(neg) >= 0.9 * double(neg + pos)) {
+        if (io::mostly_negative(neg, pos)) {
             for (float& v : z)
                 v = -v;
             c.notes.push_back(what + ": mostly negative values, read as depth = -value (as read_frame does)");
@@ -222,7 +223,7 @@ void decode_depth(Context& c, std::vector<float>& z, const std::string& what)
     }
     if (c.depth_space == Space::InvZ)
         for (float& v : z)
-            v = v == 0 ? INFINITY : 1.0f / v;
+            v = io::from_inverse_depth(v);
 }
 
 // A layer from decoded depth values (planar or ray distance, see depth_space).
@@ -240,13 +241,8 @@ DepthLayer layer_from_depth(const Context& c, const std::vector<float>& z, const
             float d = z[i];
             if (!(d > 0 && d < 1e10f))  // the sky rules of design.md; NaN fails too
                 continue;
-            const float px = float(f.origin_x + x) + 0.5f, py = float(f.origin_y + y) + 0.5f;
-            if (ray) {
-                float dir[3];
-                f.camera.ray_direction(px, py, dir);
-                d *= -dir[2];  // ray distance → planar depth
-            }
-            f.camera.unproject_planar(px, py, d, &L.position[3 * i]);
+            io::unproject_depth(f.camera, float(f.origin_x + x) + 0.5f, float(f.origin_y + y) + 0.5f, d, ray,
+                                &L.position[3 * i]);
             L.valid[i] = 1;
         }
     return L;
@@ -318,22 +314,14 @@ Status settle_convention(Context& c)
         return Status::OK();
     const Frame& f = *c.frame;
     const bool ortho = f.camera.projection == Camera::Projection::Orthographic;
-    double err_planar = 0, err_ray = 0;
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < c.npix; ++i) {
-        if (!f.valid[i] || !(z[i] > 0 && z[i] < 1e10f))
-            continue;
-        const float* p = &f.position[3 * i];
-        const double planar = -double(p[2]);
-        const double ray = ortho ? planar : std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + planar * planar);
-        if (!(planar > 0))
-            continue;
-        err_planar = std::max(err_planar, std::fabs(z[i] - planar) / planar);
-        err_ray = std::max(err_ray, std::fabs(z[i] - ray) / ray);
-        ++n;
-    }
-    if (n >= 16 && !ortho) {
-        const bool planar_fits = err_planar < 1e-3, ray_fits = err_ray < 1e-3;
+    // read_frame's depth check (io/depth_rules.h), here to follow a main depth whose kind
+    // the check found other than the preset's.
+    io::DepthFit fit;
+    for (std::size_t i = 0; i < c.npix; ++i)
+        if (f.valid[i] && z[i] > 0 && z[i] < 1e10f)
+            fit.add(z[i], &f.position[3 * i], ortho);
+    if (fit.decisive() && !ortho) {
+        const bool planar_fits = fit.planar_fits(), ray_fits = fit.ray_fits();
         if (dm.space == Space::Planar && !planar_fits && ray_fits)
             c.depth_space = Space::Ray;
         else if (dm.space == Space::Ray && !ray_fits && planar_fits)

@@ -13,6 +13,7 @@
 #include "core/guarded.h"
 #include "core/parallel.h"
 #include "io/aov.h"
+#include "io/depth_rules.h"
 #include "io/camera_fit.h"
 #include "io/exr_check.h"
 
@@ -634,13 +635,13 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                      npix, kBlock, [&](size_t b, size_t e, std::pair<size_t, size_t>& np) {
                          for (size_t i = b; i < e; ++i) {
                              const float v = z[i];
-                             if (!valid[i] || !std::isfinite(v) || v == 0 || std::fabs(v) >= 1e10f)
+                             if (!valid[i] || !io::votes_on_sign(v))
                                  continue;
                              (v < 0 ? np.first : np.second)++;
                          }
                      }))
                 neg += c.first, pos += c.second;
-            if (!dm.encoding_explicit && neg > 0 && double(neg) >= 0.9 * double(neg + pos)) {
+            if (!dm.encoding_explicit && io::mostly_negative(neg, pos)) {
                 each_depth([](float& v) { v = -v; });
                 const bool undo = dm.encoding == Encoding::Negated;
                 dm.encoding = undo ? Encoding::Raw : Encoding::Negated;
@@ -651,7 +652,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                                     " (say --aov depth=:raw or :neg to decide)");
             }
             if (dm.space == Space::InvZ)
-                each_depth([](float& v) { v = v == 0 ? INFINITY : 1.0f / v; });
+                each_depth([](float& v) { v = io::from_inverse_depth(v); });
             // A normalised ramp (0..1, no sky value: VRayZDepth saved raw, a "depth" pass
             // remapped for display) would be read as a set a fraction of a unit deep.
             if (dm.encoding == Encoding::Raw && !dm.encoding_explicit && dm.space != Space::InvZ) {
@@ -1042,14 +1043,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                     p[0] = p[1] = 0, p[2] = std::nanf("");
                     continue;
                 }
-                const float px = float(ox + x) + 0.5f, py = float(oy + y) + 0.5f;
-                float d = Z[i];
-                if (ray && !ortho) {
-                    float dir[3];
-                    cam.ray_direction(px, py, dir);
-                    d *= -dir[2];  // ray distance → planar depth
-                }
-                cam.unproject_planar(px, py, d, p);
+                io::unproject_depth(cam, float(ox + x) + 0.5f, float(oy + y) + 0.5f, Z[i], ray && !ortho, p);
             }
         });
     }
@@ -1207,34 +1201,17 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         const auto& Z = raw.data[int(Role::Depth)];
         // Maxima per block, then of the blocks: a maximum does not depend on the order (a NaN
         // never becomes one: std::max keeps the running value against it).
-        struct Err {
-            double planar = 0, ray = 0;
-            size_t n = 0;
-        };
-        double err_planar = 0, err_ray = 0;
-        size_t n = 0;
-        for (const Err& b : block_results<Err>(npix, kBlock, [&](size_t b0, size_t b1, Err& r) {
-                 for (size_t i = b0; i < b1; ++i) {
-                     if (!valid[i] || !is_fg(i))
-                         continue;
-                     const float* p = &f.position[3 * i];
-                     const double planar = -double(p[2]);
-                     const double ray =
-                         ortho ? planar : std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + planar * planar);
-                     if (!(planar > 0))
-                         continue;
-                     r.planar = std::max(r.planar, std::fabs(Z[i] - planar) / planar);
-                     r.ray = std::max(r.ray, std::fabs(Z[i] - ray) / ray);
-                     ++r.n;
-                 }
-             })) {
-            err_planar = std::max(err_planar, b.planar);
-            err_ray = std::max(err_ray, b.ray);
-            n += b.n;
-        }
-        if (n >= 16) {
+        io::DepthFit fit;
+        for (const io::DepthFit& b : block_results<io::DepthFit>(npix, kBlock, [&](size_t b0, size_t b1, io::DepthFit& r) {
+                 for (size_t i = b0; i < b1; ++i)
+                     if (valid[i] && is_fg(i))
+                         r.add(Z[i], &f.position[3 * i], ortho);
+             }))
+            fit.merge(b);
+        const double err_planar = fit.planar, err_ray = fit.ray;
+        if (fit.decisive()) {
             const std::string ch = dm.channel_names[0];
-            const bool planar_fits = err_planar < 1e-3, ray_fits = err_ray < 1e-3;
+            const bool planar_fits = fit.planar_fits(), ray_fits = fit.ray_fits();
             const bool declared_ray = dm.space == Space::Ray;
             const char* declared = declared_ray ? "ray distance" : "planar depth";
             if ((declared_ray ? ray_fits : planar_fits))

@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// The rules for reading a depth channel, shared by read_frame (io/read.cpp: the frame's
+// own depth) and read_depth_layers (io/layers.cpp: further depths, read the way the main
+// depth is): the sign rule, 1/z, the unprojection of planar depth or ray distance, and
+// the check of which kind a depth channel holds against the position AOV.
+
+#include <ssdo/camera.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+
+namespace ssdo::io {
+
+/// Whether a depth value votes in the sign rule: finite, non-zero and not a sky value.
+inline bool votes_on_sign(float v) { return std::isfinite(v) && v != 0 && std::fabs(v) < 1e10f; }
+
+/// The sign rule: a depth channel whose voting values are mostly (≥ 90 %) negative holds
+/// the camera-space z of a −z-forward camera (depth = −value).
+inline bool mostly_negative(std::size_t neg, std::size_t pos)
+{
+    return neg > 0 && double(neg) >= 0.9 * double(neg + pos);
+}
+
+/// A 1/z value as depth (0: infinitely far).
+inline float from_inverse_depth(float v) { return v == 0 ? INFINITY : 1.0f / v; }
+
+/// The camera-space point at depth `d` through the image point (px, py): `d` is a planar
+/// depth, or with `ray` (a perspective camera only) the distance along the ray.
+inline void unproject_depth(const Camera& cam, float px, float py, float d, bool ray, float p[3])
+{
+    if (ray) {
+        float dir[3];
+        cam.ray_direction(px, py, dir);
+        d *= -dir[2];  // ray distance → planar depth
+    }
+    cam.unproject_planar(px, py, d, p);
+}
+
+/// Which kind of depth a channel holds, against camera-space positions: the largest
+/// relative differences from the positions' planar depth and from their ray distance.
+struct DepthFit {
+    double planar = 0, ray = 0;
+    std::size_t n = 0;  ///< pixels compared
+
+    static constexpr std::size_t kMinPixels = 16;  ///< fewer pixels decide nothing
+    static constexpr double kTolerance = 1e-3;     ///< a kind fits within this relative error
+
+    /// Compares depth `z` with position `p` (a pixel with p.z ≥ 0 is not compared).
+    void add(float z, const float p[3], bool ortho)
+    {
+        const double planar_d = -double(p[2]);
+        if (!(planar_d > 0))
+            return;
+        const double ray_d = ortho ? planar_d : std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + planar_d * planar_d);
+        planar = std::max(planar, std::fabs(z - planar_d) / planar_d);
+        ray = std::max(ray, std::fabs(z - ray_d) / ray_d);
+        ++n;
+    }
+    /// Another part of the pixels' fit (maxima and counts: the order does not matter).
+    void merge(const DepthFit& o)
+    {
+        planar = std::max(planar, o.planar), ray = std::max(ray, o.ray);
+        n += o.n;
+    }
+    bool decisive() const { return n >= kMinPixels; }
+    bool planar_fits() const { return planar < kTolerance; }
+    bool ray_fits() const { return ray < kTolerance; }
+};
+
+}  // namespace ssdo::io
