@@ -513,49 +513,189 @@ struct Chunk {
     detail::EnvTable::Tap tap[kChunkProbes];     // per open direction under a map: its look-up's tap
 };
 
+#if SSDO_SSE2
+// ---- Thin vector types for the depth-test kernels ---------------------------------------
+// locate_points_v and test_points_v below are written once over V = F4 (SSE2, four lanes)
+// or F8 (AVX2, eight lanes): every lane does the same IEEE operations in the same order
+// whichever width runs, which is what makes the two kernels give the same bits. Only
+// what differs between the widths is here: the loads, the compares' encodings, the 64-bit
+// pixel index (SSE2 has no 32-bit lane product) and the texel gather.
+struct F4 {
+    __m128 v;
+    static constexpr int N = 4;
+    static F4 set1(float x) { return {_mm_set1_ps(x)}; }
+    static F4 load(const float* p) { return {_mm_load_ps(p)}; }
+};
+inline F4 operator+(F4 a, F4 b) { return {_mm_add_ps(a.v, b.v)}; }
+inline F4 operator-(F4 a, F4 b) { return {_mm_sub_ps(a.v, b.v)}; }
+inline F4 operator*(F4 a, F4 b) { return {_mm_mul_ps(a.v, b.v)}; }
+inline F4 operator/(F4 a, F4 b) { return {_mm_div_ps(a.v, b.v)}; }
+inline F4 operator&(F4 a, F4 b) { return {_mm_and_ps(a.v, b.v)}; }
+inline F4 operator|(F4 a, F4 b) { return {_mm_or_ps(a.v, b.v)}; }
+inline F4 operator^(F4 a, F4 b) { return {_mm_xor_ps(a.v, b.v)}; }
+inline F4 and_not(F4 a, F4 b) { return {_mm_andnot_ps(a.v, b.v)}; }  // ~a & b
+inline F4 max_of(F4 a, F4 b) { return {_mm_max_ps(a.v, b.v)}; }      // a > b ? a : b (b if NaN)
+inline F4 operator<(F4 a, F4 b) { return {_mm_cmplt_ps(a.v, b.v)}; }
+inline F4 operator>(F4 a, F4 b) { return {_mm_cmpgt_ps(a.v, b.v)}; }
+inline F4 operator>=(F4 a, F4 b) { return {_mm_cmpge_ps(a.v, b.v)}; }
+inline unsigned lane_mask(F4 a) { return unsigned(_mm_movemask_ps(a.v)); }
+// iy·W + ix of the lanes (truncated; 0 where !ok), as 64-bit pixel indices.
+inline void store_pixel_index(std::int64_t* dst, F4 ok, F4 px, F4 py, int W)
+{
+    const __m128i vW = _mm_set1_epi32(W), zero = _mm_setzero_si128();
+    const __m128i ix = _mm_cvttps_epi32(_mm_and_ps(ok.v, px.v)), iy = _mm_cvttps_epi32(_mm_and_ps(ok.v, py.v));
+    const __m128i row02 = _mm_mul_epu32(iy, vW), row13 = _mm_mul_epu32(_mm_srli_epi64(iy, 32), vW);
+    _mm_store_si128(reinterpret_cast<__m128i*>(dst), _mm_add_epi64(_mm_unpacklo_epi64(row02, row13), _mm_unpacklo_epi32(ix, zero)));
+    _mm_store_si128(reinterpret_cast<__m128i*>(dst + 2),
+                    _mm_add_epi64(_mm_unpackhi_epi64(row02, row13), _mm_unpackhi_epi32(ix, zero)));
+}
+// The lanes' texels as (sz, nx, ny, nz) and d vectors.
+inline void load_texels(const DepthTexel* const* t, F4& sz, F4& nx, F4& ny, F4& nz, F4& d)
+{
+    __m128 r0 = _mm_loadu_ps(&t[0]->sz), r1 = _mm_loadu_ps(&t[1]->sz);
+    __m128 r2 = _mm_loadu_ps(&t[2]->sz), r3 = _mm_loadu_ps(&t[3]->sz);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+    sz = {r0}, nx = {r1}, ny = {r2}, nz = {r3};
+    d = {_mm_setr_ps(t[0]->d, t[1]->d, t[2]->d, t[3]->d)};
+}
+#endif
+
+#if SSDO_AVX2
+struct F8 {
+    __m256 v;
+    static constexpr int N = 8;
+    SSDO_TARGET_AVX2 static F8 set1(float x) { return {_mm256_set1_ps(x)}; }
+    SSDO_TARGET_AVX2 static F8 load(const float* p) { return {_mm256_load_ps(p)}; }
+};
+SSDO_TARGET_AVX2 inline F8 operator+(F8 a, F8 b) { return {_mm256_add_ps(a.v, b.v)}; }
+SSDO_TARGET_AVX2 inline F8 operator-(F8 a, F8 b) { return {_mm256_sub_ps(a.v, b.v)}; }
+SSDO_TARGET_AVX2 inline F8 operator*(F8 a, F8 b) { return {_mm256_mul_ps(a.v, b.v)}; }
+SSDO_TARGET_AVX2 inline F8 operator/(F8 a, F8 b) { return {_mm256_div_ps(a.v, b.v)}; }
+SSDO_TARGET_AVX2 inline F8 operator&(F8 a, F8 b) { return {_mm256_and_ps(a.v, b.v)}; }
+SSDO_TARGET_AVX2 inline F8 operator|(F8 a, F8 b) { return {_mm256_or_ps(a.v, b.v)}; }
+SSDO_TARGET_AVX2 inline F8 operator^(F8 a, F8 b) { return {_mm256_xor_ps(a.v, b.v)}; }
+SSDO_TARGET_AVX2 inline F8 and_not(F8 a, F8 b) { return {_mm256_andnot_ps(a.v, b.v)}; }
+SSDO_TARGET_AVX2 inline F8 max_of(F8 a, F8 b) { return {_mm256_max_ps(a.v, b.v)}; }
+// The SSE2 compares' predicates: ordered, false when either side is NaN.
+SSDO_TARGET_AVX2 inline F8 operator<(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OS)}; }
+SSDO_TARGET_AVX2 inline F8 operator>(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OS)}; }
+SSDO_TARGET_AVX2 inline F8 operator>=(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OS)}; }
+SSDO_TARGET_AVX2 inline unsigned lane_mask(F8 a) { return unsigned(_mm256_movemask_ps(a.v)); }
+SSDO_TARGET_AVX2 inline void store_pixel_index(std::int64_t* dst, F8 ok, F8 px, F8 py, int W)
+{
+    const __m256i vW = _mm256_set1_epi64x(W);
+    const __m256i ix = _mm256_cvttps_epi32(_mm256_and_ps(ok.v, px.v)), iy = _mm256_cvttps_epi32(_mm256_and_ps(ok.v, py.v));
+    const __m128i ix0 = _mm256_castsi256_si128(ix), ix1 = _mm256_extracti128_si256(ix, 1);
+    const __m128i iy0 = _mm256_castsi256_si128(iy), iy1 = _mm256_extracti128_si256(iy, 1);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(dst),
+                       _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepu32_epi64(iy0), vW), _mm256_cvtepu32_epi64(ix0)));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(dst + 4),
+                       _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepu32_epi64(iy1), vW), _mm256_cvtepu32_epi64(ix1)));
+}
+// Lanes 0–3 in the low halves, 4–7 in the high halves, transposed within the halves.
+SSDO_TARGET_AVX2 inline void load_texels(const DepthTexel* const* t, F8& sz, F8& nx, F8& ny, F8& nz, F8& d)
+{
+    const __m256 r0 = _mm256_set_m128(_mm_loadu_ps(&t[4]->sz), _mm_loadu_ps(&t[0]->sz));
+    const __m256 r1 = _mm256_set_m128(_mm_loadu_ps(&t[5]->sz), _mm_loadu_ps(&t[1]->sz));
+    const __m256 r2 = _mm256_set_m128(_mm_loadu_ps(&t[6]->sz), _mm_loadu_ps(&t[2]->sz));
+    const __m256 r3 = _mm256_set_m128(_mm_loadu_ps(&t[7]->sz), _mm_loadu_ps(&t[3]->sz));
+    const __m256 u0 = _mm256_unpacklo_ps(r0, r1), u1 = _mm256_unpackhi_ps(r0, r1);
+    const __m256 u2 = _mm256_unpacklo_ps(r2, r3), u3 = _mm256_unpackhi_ps(r2, r3);
+    sz = {_mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(1, 0, 1, 0))};
+    nx = {_mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(3, 2, 3, 2))};
+    ny = {_mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(1, 0, 1, 0))};
+    nz = {_mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(3, 2, 3, 2))};
+    d = {_mm256_setr_ps(t[0]->d, t[1]->d, t[2]->d, t[3]->d, t[4]->d, t[5]->d, t[6]->d, t[7]->d)};
+}
+#endif
+
+#if SSDO_SSE2
 // Where each point's depth test looks: its pixel, or off screen when the depth buffer
 // knows nothing there (behind the camera, outside the frame or NaN: call it open). Returns
-// the on-screen bits (past c.n: garbage) and prefetches the texels.
+// the on-screen bits (past c.n: garbage) and prefetches the texels. Lanes past the chunk's
+// end hold an earlier point's pixel: a harmless prefetch.
+template <class V, bool Ortho>
+std::uint64_t locate_points_v(const Context& cx, Chunk& c)
+{
+    std::uint64_t on = 0;
+    const V sign = V::set1(-0.0f), zero = V::set1(0.0f), one = V::set1(1.0f);
+    const V vcx = V::set1(cx.cx), vcy = V::set1(cx.cy), vfx = V::set1(cx.fx), vfy = V::set1(cx.fy);
+    const V vw = V::set1(cx.width_f), vh = V::set1(cx.height_f);
+    for (int p = 0; p < c.n; p += V::N) {
+        const V qx = V::load(&c.qx[p]), qy = V::load(&c.qy[p]), qz = V::load(&c.qz[p]);
+        const V dq = qz ^ sign;
+        V px, py, ok;
+        if constexpr (Ortho) {
+            px = vcx + vfx * qx;
+            py = vcy - vfy * qy;
+            ok = px >= zero;
+        } else {
+            const V inv = one / dq;
+            px = vcx + (vfx * qx) * inv;
+            py = vcy - (vfy * qy) * inv;
+            ok = (dq > zero) & (px >= zero);  // dq > 0: in front of the camera
+        }
+        ok = ok & ((py >= zero) & ((px < vw) & (py < vh)));
+        on |= std::uint64_t(lane_mask(ok)) << p;
+        store_pixel_index(&c.idx[p], ok, px, py, cx.frame.width);  // off screen: pixel 0, masked
+        for (int l = 0; l < V::N; ++l)
+            __builtin_prefetch(&cx.texels[size_t(c.idx[p + l])]);
+    }
+    return on;
+}
+
+// The depth tests of a chunk's points (test_at's operations, lane by lane): bit p set
+// where point p is occluded (off-screen points and those past c.n: garbage, masked by the
+// caller).
+template <class V, bool Ortho>
+std::uint64_t test_points_v(const Context& cx, const Chunk& c)
+{
+    std::uint64_t occ = 0;
+    const V sign = V::set1(-0.0f);
+    const V range = V::set1(cx.range_dist), neg_range = V::set1(-cx.range_dist);
+    const V bias_dist = V::set1(cx.bias_dist), ulp = V::set1(1e-5f);
+    const V one = V::set1(1.0f), graze = V::set1(0.01f);
+    for (int p = 0; p < c.n; p += V::N) {
+        const DepthTexel* t[V::N];
+        for (int l = 0; l < V::N; ++l)
+            t[l] = &cx.texels[size_t(c.idx[p + l])];
+        V sz, nx, ny, nz, d;
+        load_texels(t, sz, nx, ny, nz, d);
+        const V qx = V::load(&c.qx[p]), qy = V::load(&c.qy[p]), qz = V::load(&c.qz[p]);
+        const V dq = qz ^ sign;
+        const V gap = dq + sz;
+        const V in_range = (gap < range) & (gap > neg_range);
+        // std::max(bias_dist, x) is (bias_dist < x ? x : bias_dist), which max_of(x, bias_dist) is.
+        const V bias = max_of(ulp * and_not(sign, dq), bias_dist);
+        const V qn = ((qx * nx) + (qy * ny)) + (qz * nz);
+        const V side = (qn - d) < (bias ^ sign);
+        V cond, hit;
+        if constexpr (Ortho) {
+            const V ds = (((d - (nx * qx)) - (ny * qy)) ^ sign) / nz;
+            cond = (nz * nz) > graze;
+            hit = (dq - ds) > bias;
+        } else {
+            const V ts = d / qn;
+            const V q2 = ((qx * qx) + (qy * qy)) + (qz * qz);
+            cond = (qn * qn) > (graze * q2);
+            hit = ((one - ts) * dq) > bias;
+        }
+        const V o = in_range & ((cond & hit) | and_not(cond, side));
+        occ |= std::uint64_t(lane_mask(o)) << p;
+    }
+    return occ;
+}
+#endif
+
+// The kernels at the width the build has (the scalar forms without SSE2).
 template <bool Ortho>
 std::uint64_t locate_points(const Context& cx, Chunk& c)
 {
+#if SSDO_SSE2
+    return locate_points_v<F4, Ortho>(cx, c);
+#else
     const std::int64_t W = cx.frame.width;
     std::uint64_t on = 0;
-#if SSDO_SSE2
-    // Four points at a time: the same IEEE operations as the scalar form below, and the
-    // pixel index iy·W + ix in 64 bits (SSE2 has no 32-bit lane product).
-    const __m128 sign = _mm_set1_ps(-0.0f), zero = _mm_setzero_ps();
-    const __m128 vcx = _mm_set1_ps(cx.cx), vcy = _mm_set1_ps(cx.cy), vfx = _mm_set1_ps(cx.fx), vfy = _mm_set1_ps(cx.fy);
-    const __m128 vw = _mm_set1_ps(cx.width_f), vh = _mm_set1_ps(cx.height_f);
-    const __m128i vW = _mm_set1_epi32(int(W)), zeroi = _mm_setzero_si128();
-    for (int p = 0; p < c.n; p += 4) {
-        const __m128 qx = _mm_load_ps(&c.qx[p]), qy = _mm_load_ps(&c.qy[p]), qz = _mm_load_ps(&c.qz[p]);
-        const __m128 dq = _mm_xor_ps(qz, sign);
-        __m128 px, py, ok;
-        if constexpr (Ortho) {
-            px = _mm_add_ps(vcx, _mm_mul_ps(vfx, qx));
-            py = _mm_sub_ps(vcy, _mm_mul_ps(vfy, qy));
-            ok = _mm_cmpge_ps(px, zero);
-        } else {
-            const __m128 inv = _mm_div_ps(_mm_set1_ps(1.0f), dq);
-            px = _mm_add_ps(vcx, _mm_mul_ps(_mm_mul_ps(vfx, qx), inv));
-            py = _mm_sub_ps(vcy, _mm_mul_ps(_mm_mul_ps(vfy, qy), inv));
-            ok = _mm_and_ps(_mm_cmpgt_ps(dq, zero), _mm_cmpge_ps(px, zero));  // dq > 0: in front of the camera
-        }
-        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmpge_ps(py, zero), _mm_and_ps(_mm_cmplt_ps(px, vw), _mm_cmplt_ps(py, vh))));
-        on |= std::uint64_t(_mm_movemask_ps(ok)) << p;
-        // Off-screen lanes become pixel (0, 0): a harmless load, masked by on_screen.
-        const __m128i ix = _mm_cvttps_epi32(_mm_and_ps(ok, px)), iy = _mm_cvttps_epi32(_mm_and_ps(ok, py));
-        const __m128i row02 = _mm_mul_epu32(iy, vW), row13 = _mm_mul_epu32(_mm_srli_epi64(iy, 32), vW);
-        _mm_store_si128(reinterpret_cast<__m128i*>(&c.idx[p]),
-                        _mm_add_epi64(_mm_unpacklo_epi64(row02, row13), _mm_unpacklo_epi32(ix, zeroi)));
-        _mm_store_si128(reinterpret_cast<__m128i*>(&c.idx[p + 2]),
-                        _mm_add_epi64(_mm_unpackhi_epi64(row02, row13), _mm_unpackhi_epi32(ix, zeroi)));
-        // Lanes past the chunk's end hold an earlier point's pixel: a harmless prefetch.
-        for (int l = 0; l < 4; ++l)
-            __builtin_prefetch(&cx.texels[size_t(c.idx[p + l])]);
-    }
-#else
     for (int p = 0; p < c.n; ++p) {
         const float dq = -c.qz[p];
         float px, py;
@@ -575,55 +715,36 @@ std::uint64_t locate_points(const Context& cx, Chunk& c)
         c.idx[p] = std::int64_t(iy) * W + std::int64_t(ix);
         on |= std::uint64_t(ok) << p;
     }
-#endif
-#if !SSDO_SSE2
     for (int p = 0; p < c.n; ++p)
         __builtin_prefetch(&cx.texels[size_t(c.idx[p])]);
-#endif
     return on;
+#endif
+}
+
+template <bool Ortho>
+std::uint64_t test_points(const Context& cx, const Chunk& c)
+{
+#if SSDO_SSE2
+    return test_points_v<F4, Ortho>(cx, c);
+#else
+    std::uint64_t occ = 0;
+    for (int p = 0; p < c.n; ++p)
+        occ |= std::uint64_t(test_at<Ortho>(cx, c.qx[p], c.qy[p], c.qz[p], cx.texels[size_t(c.idx[p])])) << p;
+    return occ;
+#endif
 }
 
 #if SSDO_AVX2
-// locate_points, eight points at a time: the same operations lane by lane.
 template <bool Ortho>
 SSDO_TARGET_AVX2 std::uint64_t locate_points_avx2(const Context& cx, Chunk& c)
 {
-    std::uint64_t on = 0;
-    const __m256 sign = _mm256_set1_ps(-0.0f), zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
-    const __m256 vcx = _mm256_set1_ps(cx.cx), vcy = _mm256_set1_ps(cx.cy);
-    const __m256 vfx = _mm256_set1_ps(cx.fx), vfy = _mm256_set1_ps(cx.fy);
-    const __m256 vw = _mm256_set1_ps(cx.width_f), vh = _mm256_set1_ps(cx.height_f);
-    const __m256i vW = _mm256_set1_epi64x(cx.frame.width);
-    for (int p = 0; p < c.n; p += 8) {
-        const __m256 qx = _mm256_load_ps(&c.qx[p]), qy = _mm256_load_ps(&c.qy[p]), qz = _mm256_load_ps(&c.qz[p]);
-        const __m256 dq = _mm256_xor_ps(qz, sign);
-        __m256 px, py, ok;
-        if constexpr (Ortho) {
-            px = _mm256_add_ps(vcx, _mm256_mul_ps(vfx, qx));
-            py = _mm256_sub_ps(vcy, _mm256_mul_ps(vfy, qy));
-            ok = _mm256_cmp_ps(px, zero, _CMP_GE_OS);
-        } else {
-            const __m256 inv = _mm256_div_ps(one, dq);
-            px = _mm256_add_ps(vcx, _mm256_mul_ps(_mm256_mul_ps(vfx, qx), inv));
-            py = _mm256_sub_ps(vcy, _mm256_mul_ps(_mm256_mul_ps(vfy, qy), inv));
-            ok = _mm256_and_ps(_mm256_cmp_ps(dq, zero, _CMP_GT_OS), _mm256_cmp_ps(px, zero, _CMP_GE_OS));
-        }
-        ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(py, zero, _CMP_GE_OS),
-                                             _mm256_and_ps(_mm256_cmp_ps(px, vw, _CMP_LT_OS),
-                                                           _mm256_cmp_ps(py, vh, _CMP_LT_OS))));
-        on |= std::uint64_t(unsigned(_mm256_movemask_ps(ok))) << p;
-        const __m256i ix = _mm256_cvttps_epi32(_mm256_and_ps(ok, px)), iy = _mm256_cvttps_epi32(_mm256_and_ps(ok, py));
-        // iy·W + ix in 64 bits, four lanes at a time (iy, ix ≥ 0).
-        const __m128i ix0 = _mm256_castsi256_si128(ix), ix1 = _mm256_extracti128_si256(ix, 1);
-        const __m128i iy0 = _mm256_castsi256_si128(iy), iy1 = _mm256_extracti128_si256(iy, 1);
-        const __m256i i0 = _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepu32_epi64(iy0), vW), _mm256_cvtepu32_epi64(ix0));
-        const __m256i i1 = _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepu32_epi64(iy1), vW), _mm256_cvtepu32_epi64(ix1));
-        _mm256_store_si256(reinterpret_cast<__m256i*>(&c.idx[p]), i0);
-        _mm256_store_si256(reinterpret_cast<__m256i*>(&c.idx[p + 4]), i1);
-        for (int l = 0; l < 8; ++l)
-            __builtin_prefetch(&cx.texels[size_t(c.idx[p + l])]);
-    }
-    return on;
+    return locate_points_v<F8, Ortho>(cx, c);
+}
+
+template <bool Ortho>
+SSDO_TARGET_AVX2 std::uint64_t test_points_avx2(const Context& cx, const Chunk& c)
+{
+    return test_points_v<F8, Ortho>(cx, c);
 }
 #endif
 
@@ -740,114 +861,6 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
     c.on_screen = locate_points<Ortho>(cx, c) & low_bits(c.n);
 }
 
-// The depth tests of a chunk's points: bit p set where point p is occluded (off-screen
-// points and those past c.n: garbage, masked by the caller).
-template <bool Ortho>
-std::uint64_t test_points(const Context& cx, const Chunk& c)
-{
-    std::uint64_t occ = 0;
-#if SSDO_SSE2
-    // Four points at a time (test_at's operations, lane by lane): the texels gathered
-    // and transposed to (sz, nx, ny, nz) and d vectors.
-    const __m128 sign = _mm_set1_ps(-0.0f);
-    const __m128 range = _mm_set1_ps(cx.range_dist), neg_range = _mm_set1_ps(-cx.range_dist);
-    const __m128 bias_dist = _mm_set1_ps(cx.bias_dist), ulp = _mm_set1_ps(1e-5f);
-    const __m128 one = _mm_set1_ps(1.0f), graze = _mm_set1_ps(0.01f);
-    for (int p = 0; p < c.n; p += 4) {
-        const DepthTexel* t0 = &cx.texels[size_t(c.idx[p])];
-        const DepthTexel* t1 = &cx.texels[size_t(c.idx[p + 1])];
-        const DepthTexel* t2 = &cx.texels[size_t(c.idx[p + 2])];
-        const DepthTexel* t3 = &cx.texels[size_t(c.idx[p + 3])];
-        __m128 sz = _mm_loadu_ps(&t0->sz), nx = _mm_loadu_ps(&t1->sz);
-        __m128 ny = _mm_loadu_ps(&t2->sz), nz = _mm_loadu_ps(&t3->sz);
-        _MM_TRANSPOSE4_PS(sz, nx, ny, nz);
-        const __m128 d = _mm_setr_ps(t0->d, t1->d, t2->d, t3->d);
-        const __m128 qx = _mm_load_ps(&c.qx[p]), qy = _mm_load_ps(&c.qy[p]), qz = _mm_load_ps(&c.qz[p]);
-        const __m128 dq = _mm_xor_ps(qz, sign);
-        const __m128 gap = _mm_add_ps(dq, sz);
-        const __m128 in_range = _mm_and_ps(_mm_cmplt_ps(gap, range), _mm_cmpgt_ps(gap, neg_range));
-        // std::max(bias_dist, x) is (bias_dist < x ? x : bias_dist), which maxps(x, bias_dist) is.
-        const __m128 bias = _mm_max_ps(_mm_mul_ps(ulp, _mm_andnot_ps(sign, dq)), bias_dist);
-        const __m128 qn = _mm_add_ps(_mm_add_ps(_mm_mul_ps(qx, nx), _mm_mul_ps(qy, ny)), _mm_mul_ps(qz, nz));
-        const __m128 side = _mm_cmplt_ps(_mm_sub_ps(qn, d), _mm_xor_ps(bias, sign));
-        __m128 cond, hit;
-        if constexpr (Ortho) {
-            const __m128 ds =
-                _mm_div_ps(_mm_xor_ps(_mm_sub_ps(_mm_sub_ps(d, _mm_mul_ps(nx, qx)), _mm_mul_ps(ny, qy)), sign), nz);
-            cond = _mm_cmpgt_ps(_mm_mul_ps(nz, nz), graze);
-            hit = _mm_cmpgt_ps(_mm_sub_ps(dq, ds), bias);
-        } else {
-            const __m128 ts = _mm_div_ps(d, qn);
-            const __m128 q2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(qx, qx), _mm_mul_ps(qy, qy)), _mm_mul_ps(qz, qz));
-            cond = _mm_cmpgt_ps(_mm_mul_ps(qn, qn), _mm_mul_ps(graze, q2));
-            hit = _mm_cmpgt_ps(_mm_mul_ps(_mm_sub_ps(one, ts), dq), bias);
-        }
-        const __m128 o = _mm_and_ps(in_range, _mm_or_ps(_mm_and_ps(cond, hit), _mm_andnot_ps(cond, side)));
-        occ |= std::uint64_t(_mm_movemask_ps(o)) << p;
-    }
-#else
-    for (int p = 0; p < c.n; ++p)
-        occ |= std::uint64_t(test_at<Ortho>(cx, c.qx[p], c.qy[p], c.qz[p], cx.texels[size_t(c.idx[p])])) << p;
-#endif
-    return occ;
-}
-
-#if SSDO_AVX2
-// test_points, eight points at a time: the same operations lane by lane. The texels are
-// loaded as (sz, nx, ny, nz) rows, points p..p+3 in the low halves and p+4..p+7 in the
-// high halves, and transposed within the halves.
-template <bool Ortho>
-SSDO_TARGET_AVX2 std::uint64_t test_points_avx2(const Context& cx, const Chunk& c)
-{
-    std::uint64_t occ = 0;
-    const __m256 sign = _mm256_set1_ps(-0.0f);
-    const __m256 range = _mm256_set1_ps(cx.range_dist), neg_range = _mm256_set1_ps(-cx.range_dist);
-    const __m256 bias_dist = _mm256_set1_ps(cx.bias_dist), ulp = _mm256_set1_ps(1e-5f);
-    const __m256 one = _mm256_set1_ps(1.0f), graze = _mm256_set1_ps(0.01f);
-    for (int p = 0; p < c.n; p += 8) {
-        const DepthTexel* t[8];
-        for (int l = 0; l < 8; ++l)
-            t[l] = &cx.texels[size_t(c.idx[p + l])];
-        const __m256 r0 = _mm256_set_m128(_mm_loadu_ps(&t[4]->sz), _mm_loadu_ps(&t[0]->sz));
-        const __m256 r1 = _mm256_set_m128(_mm_loadu_ps(&t[5]->sz), _mm_loadu_ps(&t[1]->sz));
-        const __m256 r2 = _mm256_set_m128(_mm_loadu_ps(&t[6]->sz), _mm_loadu_ps(&t[2]->sz));
-        const __m256 r3 = _mm256_set_m128(_mm_loadu_ps(&t[7]->sz), _mm_loadu_ps(&t[3]->sz));
-        const __m256 u0 = _mm256_unpacklo_ps(r0, r1), u1 = _mm256_unpackhi_ps(r0, r1);
-        const __m256 u2 = _mm256_unpacklo_ps(r2, r3), u3 = _mm256_unpackhi_ps(r2, r3);
-        const __m256 sz = _mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(1, 0, 1, 0));
-        const __m256 nx = _mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(3, 2, 3, 2));
-        const __m256 ny = _mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(1, 0, 1, 0));
-        const __m256 nz = _mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(3, 2, 3, 2));
-        const __m256 d = _mm256_setr_ps(t[0]->d, t[1]->d, t[2]->d, t[3]->d, t[4]->d, t[5]->d, t[6]->d, t[7]->d);
-        const __m256 qx = _mm256_load_ps(&c.qx[p]), qy = _mm256_load_ps(&c.qy[p]), qz = _mm256_load_ps(&c.qz[p]);
-        const __m256 dq = _mm256_xor_ps(qz, sign);
-        const __m256 gap = _mm256_add_ps(dq, sz);
-        const __m256 in_range =
-            _mm256_and_ps(_mm256_cmp_ps(gap, range, _CMP_LT_OS), _mm256_cmp_ps(gap, neg_range, _CMP_GT_OS));
-        const __m256 bias = _mm256_max_ps(_mm256_mul_ps(ulp, _mm256_andnot_ps(sign, dq)), bias_dist);
-        const __m256 qn =
-            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(qx, nx), _mm256_mul_ps(qy, ny)), _mm256_mul_ps(qz, nz));
-        const __m256 side = _mm256_cmp_ps(_mm256_sub_ps(qn, d), _mm256_xor_ps(bias, sign), _CMP_LT_OS);
-        __m256 cond, hit;
-        if constexpr (Ortho) {
-            const __m256 ds = _mm256_div_ps(
-                _mm256_xor_ps(_mm256_sub_ps(_mm256_sub_ps(d, _mm256_mul_ps(nx, qx)), _mm256_mul_ps(ny, qy)), sign), nz);
-            cond = _mm256_cmp_ps(_mm256_mul_ps(nz, nz), graze, _CMP_GT_OS);
-            hit = _mm256_cmp_ps(_mm256_sub_ps(dq, ds), bias, _CMP_GT_OS);
-        } else {
-            const __m256 ts = _mm256_div_ps(d, qn);
-            const __m256 q2 =
-                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(qx, qx), _mm256_mul_ps(qy, qy)), _mm256_mul_ps(qz, qz));
-            cond = _mm256_cmp_ps(_mm256_mul_ps(qn, qn), _mm256_mul_ps(graze, q2), _CMP_GT_OS);
-            hit = _mm256_cmp_ps(_mm256_mul_ps(_mm256_sub_ps(one, ts), dq), bias, _CMP_GT_OS);
-        }
-        const __m256 o =
-            _mm256_and_ps(in_range, _mm256_or_ps(_mm256_and_ps(cond, hit), _mm256_andnot_ps(cond, side)));
-        occ |= std::uint64_t(unsigned(_mm256_movemask_ps(o))) << p;
-    }
-    return occ;
-}
-#endif
 
 // Under an environment map, the open directions' look-ups are found here and their
 // texels prefetched, and read a chunk later in stage 3: the table is ~1 MB at the
