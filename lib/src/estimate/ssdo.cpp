@@ -36,7 +36,7 @@
 // x86-64): GCC and Clang compile functions marked target("avx2") for AVX2 in a generic
 // build. "avx2" does not include FMA, so no multiply-add can be contracted and every
 // lane does the SSE2 kernel's IEEE operations in the same order: the same bits, whichever
-// kernel runs (ssdo_test.cpp: Ssdo.WideKernelsGiveTheSameBits).
+// kernel runs (ssdo_test.cpp: Estimate.WideKernelsGiveTheSameBits).
 #if SSDO_SSE2 && (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
 #include <immintrin.h>
 #define SSDO_AVX2 1
@@ -357,11 +357,25 @@ void begin_pixel(const Context& cx, int x, int y, const PatternParams& pp, Pixel
     ps.pat = &cx.pattern[ps.pat_i];
 }
 
+// Local direction l (z = normal) in camera space, in the pixel's rotated frame.
+inline glm::vec3 camera_dir(const PixelState& ps, const glm::vec3& l) { return l.x * ps.T + l.y * ps.B + l.z * ps.N; }
+
 // The environment table's tap of open direction l (environment map only).
 inline detail::EnvTable::Tap env_tap(const Context& cx, const PixelState& ps, const glm::vec3& l)
 {
     const glm::vec3 ww = l.x * ps.Tw + l.y * ps.Bw + l.z * ps.Nw;
     return cx.env_table->tap(ww.x, ww.y, ww.z);
+}
+
+// Eq. (1) for one open direction under a map: cosine-weighted sampling (pdf cos θ/π)
+// turns Σ ρ/π L_in V cos θ Δω into the mean of L_in·V; ρ is left out (albedo-free
+// layer). L_in is pre-filtered to one sample's solid angle; tap is where it is read.
+inline void add_open_light(const Context& cx, PixelState& ps, const detail::EnvTable::Tap& tap)
+{
+    float L[3];
+    cx.env_table->fetch(tap, L);
+    ++ps.lookups;
+    ps.dir_sum += glm::vec3(L[0], L[1], L[2]);
 }
 
 // Adds what one direction found: l its local direction, w the same in camera space, tap
@@ -374,15 +388,8 @@ inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, 
         ++ps.open;
         if (cx.want_bent)
             ps.bent += w;
-        if (cx.want_direct && !cx.env_constant) {
-            // Cosine-weighted sampling (pdf cos θ/π) turns eq. (1)'s
-            // Σ ρ/π L_in V cos θ Δω into the mean of L_in·V; ρ is left out
-            // (albedo-free layer). L_in is pre-filtered to one sample's solid angle.
-            float L[3];
-            cx.env_table->fetch(tap ? *tap : env_tap(cx, ps, l), L);
-            ++ps.lookups;
-            ps.dir_sum += glm::vec3(L[0], L[1], L[2]);
-        }
+        if (cx.want_direct && !cx.env_constant)
+            add_open_light(cx, ps, tap ? *tap : env_tap(cx, ps, l));
     } else if (cx.want_indirect && sender != detail::kHiddenSender) {
         // Eq. (2): the occluder's pixel is a small area light of area A_s with that
         // pixel's direct radiance. Back-facing senders (cos θ_s ≤ 0) and senders
@@ -467,7 +474,7 @@ void shade_open_tile(const Context& cx, const Tile& t, const Outputs& out, Count
             begin_pixel(cx, x, y, pattern.at(x, y), ps);
             for (int j = 0; j < cx.spp; ++j) {
                 const glm::vec3& l = ps.pat[j];
-                shade_sample(cx, ps, l, l.x * ps.T + l.y * ps.B + l.z * ps.N, false, 0, no_hit, nullptr);
+                shade_sample(cx, ps, l, camera_dir(ps, l), false, 0, no_hit, nullptr);
             }
             end_pixel(cx, ps, out, made);
             ++n;
@@ -484,7 +491,7 @@ void estimate_pixel_rays(const Context& cx, int x, int y, const Outputs& out, Co
     begin_pixel(cx, x, y, pattern_params(cx, x + cx.frame.origin_x, y + cx.frame.origin_y), ps);
     for (int k = 0; k < cx.spp; ++k) {
         const glm::vec3& l = ps.pat[k];
-        const glm::vec3 w = l.x * ps.T + l.y * ps.B + l.z * ps.N;
+        const glm::vec3 w = camera_dir(ps, l);
         size_t sender = 0;
         glm::vec3 hit(0.0f);
         ++ps.rays;
@@ -748,7 +755,6 @@ SSDO_TARGET_AVX2 std::uint64_t test_points_avx2(const Context& cx, const Chunk& 
 }
 #endif
 
-// Stage 1: the chunk's points, projected, their texels prefetched.
 #if SSDO_AVX2
 // Stage 1's points, eight directions at a time, step-major: the same operations as the
 // SSE2 form below, per lane. The directions are done last group first, so that a partial
@@ -802,6 +808,7 @@ SSDO_TARGET_AVX2 void project_points_avx2(const Context& cx, const PixelState& p
 }
 #endif
 
+// Stage 1: the chunk's points, projected, their texels prefetched.
 template <bool Ortho, bool Wide>
 void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
 {
@@ -828,7 +835,7 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
 #endif
     for (int j = c.j0; j < c.j1; ++j) {
         const glm::vec3& l = ps.pat[j];
-        const glm::vec3 w = l.x * ps.T + l.y * ps.B + l.z * ps.N;
+        const glm::vec3 w = camera_dir(ps, l);
         c.wx[j - c.j0] = w.x, c.wy[j - c.j0] = w.y, c.wz[j - c.j0] = w.z;
         // hash_combine(ph, j), with the pixel-independent half hash_u32(j) + φ tabled.
         const std::uint32_t h = hash_u32(ps.ph ^ (cx.jitter_hash[size_t(j)] + (ps.ph << 6) + (ps.ph >> 2)));
@@ -1009,12 +1016,8 @@ void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
         // branch on each direction's outcome.
         ps.open += __builtin_popcountll(c.open);
         if (cx.want_direct && !cx.env_constant)
-            for (std::uint64_t m = c.open; m; m &= m - 1) {
-                float L[3];
-                cx.env_table->fetch(c.tap[__builtin_ctzll(m)], L);
-                ++ps.lookups;
-                ps.dir_sum += glm::vec3(L[0], L[1], L[2]);
-            }
+            for (std::uint64_t m = c.open; m; m &= m - 1)
+                add_open_light(cx, ps, c.tap[__builtin_ctzll(m)]);
         return;
     }
     const glm::vec3 no_hit(0.0f);
@@ -1037,7 +1040,7 @@ void estimate_tile(const Context& cx, const Tile& t, const Outputs& out, Counter
     // never reuses one that is still being shaded.
     PixelState ring[4];
     TilePattern pattern(cx, t);
-    Chunk chunks[3]{};  // zeroed: the vector loops read up to 3 points past a chunk's end (ignored)
+    Chunk chunks[3]{};  // zeroed: the vector loops read up to 7 points past a chunk's end (ignored)
     int pixels = 0;                  // pixels begun
     int x = t.x0, y = t.y0, j = 0;  // the next chunk starts at direction j of pixel (x, y)
     auto next_chunk = [&](Chunk& c) {
