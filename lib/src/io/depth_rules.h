@@ -13,6 +13,10 @@
 
 namespace ssdo::io {
 
+/// The sky rules of design.md: a decoded depth is a surface when it lies in (0, 1e10)
+/// (NaN, ±inf, 0, negative and ≥ 1e10 are sky).
+inline bool is_surface_depth(float d) { return d > 0 && d < 1e10f; }
+
 /// Whether a depth value votes in the sign rule: finite, non-zero and not a sky value.
 inline bool votes_on_sign(float v) { return std::isfinite(v) && v != 0 && std::fabs(v) < 1e10f; }
 

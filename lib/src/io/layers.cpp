@@ -239,7 +239,7 @@ DepthLayer layer_from_depth(const Context& c, const std::vector<float>& z, const
         for (int x = 0; x < f.width; ++x) {
             const std::size_t i = std::size_t(y) * std::size_t(f.width) + std::size_t(x);
             float d = z[i];
-            if (!(d > 0 && d < 1e10f))  // the sky rules of design.md; NaN fails too
+            if (!io::is_surface_depth(d))
                 continue;
             io::unproject_depth(f.camera, float(f.origin_x + x) + 0.5f, float(f.origin_y + y) + 0.5f, d, ray,
                                 &L.position[3 * i]);
@@ -318,7 +318,7 @@ Status settle_convention(Context& c)
     // the check found other than the preset's.
     io::DepthFit fit;
     for (std::size_t i = 0; i < c.npix; ++i)
-        if (f.valid[i] && z[i] > 0 && z[i] < 1e10f)
+        if (f.valid[i] && io::is_surface_depth(z[i]))
             fit.add(z[i], &f.position[3 * i], ortho);
     if (fit.decisive() && !ortho) {
         const bool planar_fits = fit.planar_fits(), ray_fits = fit.ray_fits();

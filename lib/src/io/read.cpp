@@ -690,7 +690,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         } else {
             for_blocks(npix, [&](size_t b, size_t e) {
                 for (size_t i = b; i < e; ++i)
-                    if (!(z[i] > 0 && z[i] < 1e10f))  // sky rules of design.md; NaN fails too
+                    if (!io::is_surface_depth(z[i]))
                         valid[i] = 0;
             });
         }
