@@ -229,11 +229,14 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
             return failed(job.in, st);
         if (opt.verbosity >= 2)
             std::printf("%s", layers_report.c_str());
+        // A --layers-from / --view path with a frame pattern follows the frame.
+        auto frame_path = [&](const std::string& p) {
+            return job.sequence && has_frame_pattern(p) ? expand_frame(p, job.frame, opt.frame_padding) : p;
+        };
         // --layers-from: the same frame's other files (a deep output, peeled passes); their
         // layers count as the file's own.
         for (const std::string& lf : opt.layer_files) {
-            const std::string path =
-                job.sequence && has_frame_pattern(lf) ? expand_frame(lf, job.frame, opt.frame_padding) : lf;
+            const std::string path = frame_path(lf);
             std::vector<ssdo::DepthLayer> more;
             std::string more_report;
             if (auto st = ssdo::read_depth_layers(more, frame, path, opt.read, &more_report); !st)
@@ -248,8 +251,7 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
         view_read.use_camera_pose = false;
         view_read.threads = nthreads;
         for (const std::string& v : opt.views) {
-            const std::string path =
-                job.sequence && has_frame_pattern(v) ? expand_frame(v, job.frame, opt.frame_padding) : v;
+            const std::string path = frame_path(v);
             views.emplace_back();
             if (auto st = ssdo::read_frame(views.back(), path, view_read); !st)
                 return failed(path, st.with_context("--view"));

@@ -84,7 +84,8 @@ void TileSkip::init(const Frame& frame, const Settings& s, const Environment& en
 {
     f_ = &frame;
     tile_ = tile;
-    enabled_ = tile_skip_enabled() && !ray_visibility && frame.camera.projection == Camera::Projection::Perspective && s.bias > 0 && s.radius > 0;
+    enabled_ = tile_skip_enabled() && !ray_visibility && frame.camera.projection == Camera::Projection::Perspective &&
+               s.bias > 0 && s.radius > 0;
     if (!enabled_)
         return;
     want_direct_ = want_direct;
