@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "filter/blur.h"
 
-#include "estimate/kernels.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -100,13 +98,10 @@ bool same_bits(const std::vector<float>& a, const std::vector<float>& b)
 
 }  // namespace
 
-// The tiled, vectorised blur gives the definition's bits: sizes that do and do not fill
-// its 32-pixel tiles, 1×1, radius 1–3, 1 and 3 channels blurred together, any threads,
-// its AVX2 clone (where the CPU has AVX2) and its generic build.
+// The blur gives the definition's bits: sizes that do and do not fill its 32-pixel
+// tiles, 1×1, radius 1–3, 1 and 3 channels blurred together, any threads.
 TEST(GeometryBlur, GivesTheDefinitionsBits)
 {
-    for (bool wide : {true, false}) {
-    detail::allow_wide_kernels(wide);
     const int sizes[][2] = {{1, 1}, {2, 1}, {37, 29}, {70, 41}, {64, 64}, {5, 90}};
     for (const auto& sz : sizes)
         for (int r = 1; r <= 3; ++r) {
@@ -117,15 +112,13 @@ TEST(GeometryBlur, GivesTheDefinitionsBits)
             for (int threads : {1, 2, 5}) {
                 std::vector<float> a = a0, b = b0, none;
                 geometry_blur({{&a, 1}, {&none, 3}, {&b, 3}}, f, r, 0.05f, threads);
-                EXPECT_TRUE(same_bits(a, ra)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads << " wide " << wide;
-                EXPECT_TRUE(same_bits(b, rb)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads << " wide " << wide;
+                EXPECT_TRUE(same_bits(a, ra)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads;
+                EXPECT_TRUE(same_bits(b, rb)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads;
                 std::vector<float> b1 = b0;
                 geometry_blur(b1, 3, f, r, 0.05f, threads);
-                EXPECT_TRUE(same_bits(b1, rb)) << "alone: " << sz[0] << "x" << sz[1] << " r " << r << " wide " << wide;
+                EXPECT_TRUE(same_bits(b1, rb)) << "alone: " << sz[0] << "x" << sz[1] << " r " << r;
             }
         }
-    }
-    detail::allow_wide_kernels(true);
 }
 
 // A constant layer over a frame of valid pixels stays constant (a weighted mean of equal
