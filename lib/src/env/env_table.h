@@ -25,11 +25,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstring>
 #include <vector>
 
 namespace ssdo::detail {
 
 class EnvTable {
+    friend class IrradianceTable;  // its source directions are this map's
+
 public:
     /// Samples `env` pre-filtered to `solid_angle` (sr). A constant environment gives an
     /// empty table (look up its mean instead).
@@ -151,6 +155,147 @@ private:
     }
 
     int r_ = 0, stride_ = 0;
+    std::vector<float> rgb_;
+};
+
+/// The cosine-weighted mean of an environment about each normal n,
+/// E(n) = (1/π) ∫ L(ω) max(0, n·ω) dω — the irradiance over π, the direct light of a
+/// surface that nothing shadows — as a cube map of world directions. It is the control
+/// variate of the estimator's direct light under a map (estimate/ssdo.cpp: add_light).
+///
+/// E is smooth on the sphere, and a cube map's faces parametrise it smoothly (each face
+/// stores one texel of border beyond its edges, evaluated there, so that bilinear
+/// interpolation never crosses a crease: an octahedral map has creases along its axes,
+/// where bilinear interpolation of a smooth function errs to first order — measured 1.2 %
+/// of the map's range at 32×32). E is summed from the map pre-filtered to a 64×64
+/// octahedral grid of directions, each weighed by its solid angle (du dv / |p|³ for the
+/// octahedron's point p, normalised to 4π), with the cosine averaged across each texel
+/// and the cosine weights normalised per normal, so that a uniform map gives its value
+/// exactly. Depends on the environment only: the same bits for any frame and nthreads.
+class IrradianceTable {
+public:
+    /// A constant environment gives an empty table (its E is its mean).
+    void build(const Environment& env, int face_resolution, int nthreads)
+    {
+        f_ = 0;
+        rgb_.clear();
+        if (env.is_constant())
+            return;
+        constexpr int kSrc = 64;
+        const size_t ns = size_t(kSrc) * size_t(kSrc);
+        std::vector<double> dir(3 * ns), wl(3 * ns), wsa(ns), half(ns);
+        double total = 0;
+        for (int j = 0; j < kSrc; ++j)
+            for (int i = 0; i < kSrc; ++i) {
+                const size_t s = size_t(j) * size_t(kSrc) + size_t(i);
+                double* d = &dir[3 * s];
+                EnvTable::decode((i + 0.5) / kSrc * 2.0 - 1.0, (j + 0.5) / kSrc * 2.0 - 1.0, d);
+                const double l1 = std::fabs(d[0]) + std::fabs(d[1]) + std::fabs(d[2]);
+                wsa[s] = l1 * l1 * l1;  // 1/|p|³ with p = d / l1
+                total += wsa[s];
+            }
+        const float src_solid_angle = float(4.0 * kPi / double(ns));
+        for (size_t s = 0; s < ns; ++s) {
+            float L[3];
+            env.lookup(&dir[3 * s], src_solid_angle, L);
+            wsa[s] *= 4.0 * kPi / total;
+            half[s] = std::sqrt(wsa[s] / kPi);  // a texel's angular half-width: a cap of its solid angle
+            for (int k = 0; k < 3; ++k)
+                wl[3 * s + size_t(k)] = double(L[k]) * wsa[s];
+        }
+        // The same as planes, for the loop below.
+        std::vector<double> dx(ns), dy(ns), dz(ns), wr(ns), wg(ns), wb(ns), inv4h(ns);
+        for (size_t s = 0; s < ns; ++s) {
+            dx[s] = dir[3 * s], dy[s] = dir[3 * s + 1], dz[s] = dir[3 * s + 2];
+            wr[s] = wl[3 * s], wg[s] = wl[3 * s + 1], wb[s] = wl[3 * s + 2];
+            inv4h[s] = 1.0 / (4.0 * half[s]);
+        }
+        f_ = face_resolution;
+        stride_ = f_ + 2;  // one texel of border all round
+        const int rows = 6 * stride_;
+        rgb_.assign(size_t(rows) * size_t(stride_) * 3, 0.0f);
+        parallel_for(rows, nthreads, [&](int y0, int y1) {
+            for (int row = y0; row < y1; ++row) {
+                const int face = row / stride_, j = row % stride_;
+                for (int i = 0; i < stride_; ++i) {
+                    double n[3];
+                    face_direction(face, (i - 0.5) * 2.0 / f_ - 1.0, (j - 0.5) * 2.0 / f_ - 1.0, n);
+                    // Two lanes of partial sums (GCC / Clang vector extensions; ns is
+                    // even), added in a fixed order: the bits do not depend on the threads.
+                    // max(0, n·ω) averaged across the texel (its offsets from the centre
+                    // taken as uniform in ±h): exact away from n's horizon, and smooth
+                    // across it, where a texel centre's cosine would be a step.
+                    typedef double V2 __attribute__((vector_size(16)));
+                    auto ld = [](const std::vector<double>& v, size_t k) {
+                        V2 r;
+                        std::memcpy(&r, &v[k], sizeof r);
+                        return r;
+                    };
+                    const V2 zero = {0, 0};
+                    V2 ws = zero, e0 = zero, e1 = zero, e2 = zero;
+                    for (size_t t = 0; t < ns; t += 2) {
+                        const V2 c = n[0] * ld(dx, t) + n[1] * ld(dy, t) + n[2] * ld(dz, t);
+                        const V2 h = ld(half, t);
+                        V2 ch = c + h;
+                        ch = ch > zero ? ch : zero;
+                        const V2 k = c >= h ? c : ch * ch * ld(inv4h, t);
+                        ws += k * ld(wsa, t);
+                        e0 += k * ld(wr, t), e1 += k * ld(wg, t), e2 += k * ld(wb, t);
+                    }
+                    const double wsum = ws[0] + ws[1];
+                    const double e[3] = {e0[0] + e0[1], e1[0] + e1[1], e2[0] + e2[1]};
+                    float* out = &rgb_[3 * (size_t(row) * size_t(stride_) + size_t(i))];
+                    for (int q = 0; q < 3; ++q)
+                        out[q] = wsum > 0 ? float(e[q] / wsum) : 0.0f;
+                }
+            }
+        });
+    }
+
+    bool empty() const { return rgb_.empty(); }
+
+    /// E about world direction (x, y, z), any non-zero finite length (else about +y).
+    void lookup(float x, float y, float z, float out[3]) const
+    {
+        const float d[3] = {x, y, z};
+        const float ax = std::fabs(x), ay = std::fabs(y), az = std::fabs(z);
+        const int a = ax >= ay ? (ax >= az ? 0 : 2) : (ay >= az ? 1 : 2);  // the major axis
+        const float m = std::fabs(d[a]);
+        int face = 2;  // +y
+        float su = 0, sv = 0;
+        if (m > 0 && m < 3.0e38f && std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) {
+            face = 2 * a + (d[a] < 0 ? 1 : 0);
+            su = d[(a + 1) % 3] / m, sv = d[(a + 2) % 3] / m;
+        }
+        // [-1, 1] → bordered texel coordinates (texel i's centre at i − ½ of the face).
+        const float half = 0.5f * float(f_);
+        const float fx = std::clamp((su + 1.0f) * half + 0.5f, 0.0f, float(f_) + 0.999f);
+        const float fy = std::clamp((sv + 1.0f) * half + 0.5f, 0.0f, float(f_) + 0.999f);
+        const int x0 = int(fx), y0 = int(fy);
+        const float tx = fx - float(x0), ty = fy - float(y0);
+        const float* p = &rgb_[3 * ((size_t(face) * size_t(stride_) + size_t(y0)) * size_t(stride_) + size_t(x0))];
+        const float* q = p + 3 * size_t(stride_);
+        for (int k = 0; k < 3; ++k)
+            out[k] = (p[k] * (1 - tx) + p[3 + k] * tx) * (1 - ty) + (q[k] * (1 - tx) + q[3 + k] * tx) * ty;
+    }
+
+private:
+    static constexpr double kPi = 3.14159265358979323846;
+
+    // The unit direction of face `face` (axis face/2, sign by face%2) at face coordinates
+    // (s, t), also beyond ±1 (the border).
+    static void face_direction(int face, double s, double t, double n[3])
+    {
+        const int a = face / 2;
+        n[a] = face % 2 ? -1.0 : 1.0;
+        n[(a + 1) % 3] = s;
+        n[(a + 2) % 3] = t;
+        const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        for (int k = 0; k < 3; ++k)
+            n[k] /= l;
+    }
+
+    int f_ = 0, stride_ = 0;
     std::vector<float> rgb_;
 };
 

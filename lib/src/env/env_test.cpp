@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
-// The environment's orientation conventions (docs/environment.md) and its pre-filter.
+// The environment's orientation conventions (docs/environment.md), its pre-filter and
+// the irradiance table.
 #include <ssdo/env.h>
+
+#include "env/env_table.h"
 
 #include <gtest/gtest.h>
 
@@ -108,4 +111,52 @@ TEST(Environment, NonFiniteTexelsAreNotLight)
     }
     Environment bad;
     EXPECT_FALSE(Environment::from_pixels(4, 2, std::vector<float>(5), Environment::Up::Y, 0, bad));
+}
+
+namespace {
+// A Y-up lat-long map of L = a + b·y (y the direction's up component) in red, a uniform
+// 0.25 in green, and L = a − b·y in blue.
+Environment linear_map(float a, float b, int W = 256, int H = 128)
+{
+    std::vector<float> px(size_t(W) * size_t(H) * 3);
+    for (int j = 0; j < H; ++j) {
+        const float y = float(std::cos(3.14159265358979323846 * (j + 0.5) / H));  // row 0 is +y (docs)
+        for (int i = 0; i < W; ++i) {
+            float* p = &px[3 * (size_t(j) * size_t(W) + size_t(i))];
+            p[0] = a + b * y, p[1] = 0.25f, p[2] = a - b * y;
+        }
+    }
+    Environment e;
+    EXPECT_TRUE(Environment::from_pixels(W, H, std::move(px), Environment::Up::Y, 0, e));
+    return e;
+}
+}  // namespace
+
+// The irradiance table (the control variate of the estimator's direct light) is the
+// cosine-weighted mean of the map about each normal: for L = a + b·ω_y that is
+// a + (2/3)·b·n_y (the mean of cos θ_y over the cosine lobe), for a uniform map the value.
+TEST(Environment, IrradianceTableIsTheCosineWeightedMean)
+{
+    const float a = 1.0f, b = 0.5f;
+    const Environment e = linear_map(a, b);
+    detail::IrradianceTable irr;
+    irr.build(e, 16, 0);  // compute()'s resolution
+    ASSERT_FALSE(irr.empty());
+    const double normals[][3] = {{0, 1, 0}, {0, -1, 0}, {1, 0, 0}, {0, 0, -1}, {0.6, 0.8, 0}, {-0.3, -0.5, 0.81},
+                                 {0.48, 0.6, -0.64}, {0.0, 0.28, 0.96}};
+    for (const auto& n : normals) {
+        const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        float E[3];
+        irr.lookup(float(n[0]), float(n[1]), float(n[2]), E);
+        const double ny = n[1] / l;
+        // 3e-3 (measured up to 1.6e-3 here): the 64×64 quadrature of the clamped cosine and
+        // the bilinear interpolation of the 16×16 faces (E is not linear in the face
+        // coordinates); an octahedral 32×32 table erred by 1.2e-2 along its creases.
+        EXPECT_NEAR(E[0], a + 2.0 / 3.0 * b * ny, 3e-3) << n[0] << " " << n[1] << " " << n[2];
+        EXPECT_NEAR(E[2], a - 2.0 / 3.0 * b * ny, 3e-3) << n[0] << " " << n[1] << " " << n[2];
+        EXPECT_NEAR(E[1], 0.25f, 1e-6f) << "a uniform map is its value (weights normalised per normal)";
+    }
+    detail::IrradianceTable none;
+    none.build(Environment::constant(1, 1, 1), 16, 0);
+    EXPECT_TRUE(none.empty());
 }

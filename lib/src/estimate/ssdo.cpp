@@ -143,6 +143,7 @@ struct Context {
     const SenderTexel* senders = nullptr;  // with texels and the bounce
     float cam_to_world[9];  // row-major rotation (+scale) of directions, for env look-ups
     const detail::EnvTable* env_table = nullptr;  // the map pre-filtered to env_solid_angle
+    const detail::IrradianceTable* irradiance = nullptr;  // the map's cosine-weighted mean about each normal
     const detail::RayVisibility* rays = nullptr;  // set: ray casts against Occluders (peel.h)
     bool wide = false;  // the AVX2 kernels (kernels.h)
     // The pattern again as x, y, z arrays, it and jitter_hash with 8 entries of padding: the AVX2
@@ -224,7 +225,7 @@ struct PixelState {
     size_t pat_i = 0;                         // the set's first entry in Context::pattern
     std::uint32_t ph = 0;                     // its jitter hash
     int open = 0;
-    glm::vec3 bent{0.0f}, dir_sum{0.0f}, ind_sum{0.0f};
+    glm::vec3 bent{0.0f}, occ_light{0.0f}, ind_sum{0.0f};  // occ_light: Σ L_in of the occluded directions (a map)
     std::uint64_t tests = 0, lookups = 0, rays = 0;
 };
 
@@ -360,26 +361,32 @@ void begin_pixel(const Context& cx, int x, int y, const PatternParams& pp, Pixel
 // Local direction l (z = normal) in camera space, in the pixel's rotated frame.
 inline glm::vec3 camera_dir(const PixelState& ps, const glm::vec3& l) { return l.x * ps.T + l.y * ps.B + l.z * ps.N; }
 
-// The environment table's tap of open direction l (environment map only).
+// The environment table's tap of direction l (environment map only).
 inline detail::EnvTable::Tap env_tap(const Context& cx, const PixelState& ps, const glm::vec3& l)
 {
     const glm::vec3 ww = l.x * ps.Tw + l.y * ps.Bw + l.z * ps.Nw;
     return cx.env_table->tap(ww.x, ww.y, ww.z);
 }
 
-// Eq. (1) for one open direction under a map: cosine-weighted sampling (pdf cos θ/π)
-// turns Σ ρ/π L_in V cos θ Δω into the mean of L_in·V; ρ is left out (albedo-free
-// layer). L_in is pre-filtered to one sample's solid angle; tap is where it is read.
-inline void add_open_light(const Context& cx, PixelState& ps, const detail::EnvTable::Tap& tap)
+// Eq. (1) under a map: cosine-weighted sampling (pdf cos θ/π) turns Σ ρ/π L_in V cos θ Δω
+// into the mean of L_in·V over the directions; ρ is left out (albedo-free layer). It is
+// taken with a control variate: the mean of L_in·V is the mean of L_in over all the
+// directions, less that over the occluded ones, and the first has a known expectation —
+// the cosine-weighted mean E(n) of the map about the normal (env_table.h: IrradianceTable).
+// So L_dir = E(n) − (1/N) Σ_occluded L_in: the same expectation, exact where nothing is
+// occluded (no sampling noise on open surfaces), and only the occluded directions — the
+// few, usually — are looked up. L_in is pre-filtered to one sample's solid angle; tap is
+// where direction's look-up reads.
+inline void add_light(const Context& cx, PixelState& ps, const detail::EnvTable::Tap& tap)
 {
     float L[3];
     cx.env_table->fetch(tap, L);
     ++ps.lookups;
-    ps.dir_sum += glm::vec3(L[0], L[1], L[2]);
+    ps.occ_light += glm::vec3(L[0], L[1], L[2]);
 }
 
 // Adds what one direction found: l its local direction, w the same in camera space, tap
-// (open directions under a map; else null) where its environment look-up reads.
+// (occluded directions under a map; else null) where its environment look-up reads.
 inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, const glm::vec3& w, bool occluded,
                          size_t sender, const glm::vec3& hit, const detail::EnvTable::Tap* tap)
 {
@@ -388,9 +395,11 @@ inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, 
         ++ps.open;
         if (cx.want_bent)
             ps.bent += w;
-        if (cx.want_direct && !cx.env_constant)
-            add_open_light(cx, ps, tap ? *tap : env_tap(cx, ps, l));
-    } else if (cx.want_indirect && sender != detail::kHiddenSender) {
+        return;
+    }
+    if (cx.want_direct && !cx.env_constant)
+        add_light(cx, ps, tap ? *tap : env_tap(cx, ps, l));
+    if (cx.want_indirect && sender != detail::kHiddenSender) {
         // Eq. (2): the occluder's pixel is a small area light of area A_s with that
         // pixel's direct radiance. Back-facing senders (cos θ_s ≤ 0) and senders
         // below the receiver's horizon (cos θ_r ≤ 0) give nothing.
@@ -436,9 +445,16 @@ void end_pixel(const Context& cx, const PixelState& ps, const Outputs& out, Coun
     const size_t i = ps.i;
     const float inv = 1.0f / float(cx.spp);
     out.ao[i] = float(ps.open) * inv;
-    if (out.direct)  // an environment map (constant: L_dir = AO · L, from the blurred AO)
+    if (out.direct) {  // an environment map (constant: L_dir = AO · L, from the blurred AO)
+        // E(n) − (1/N) Σ_occluded L_in (add_light). It may dip below 0 where the occluded
+        // directions happen to be the bright ones; the blur averages that out, and the
+        // compose clamps what is left to ≥ 0.
+        const glm::vec3 Nw = ps.Nw;
+        float E[3];
+        cx.irradiance->lookup(Nw.x, Nw.y, Nw.z, E);
         for (int c = 0; c < 3; ++c)
-            out.direct[3 * i + size_t(c)] = ps.dir_sum[c] * inv;
+            out.direct[3 * i + size_t(c)] = E[c] - ps.occ_light[c] * inv;
+    }
     if (out.indirect)
         for (int c = 0; c < 3; ++c)
             out.indirect[3 * i + size_t(c)] = ps.ind_sum[c] * inv / kPi;  // irradiance / π: albedo-free radiance
@@ -449,16 +465,17 @@ void end_pixel(const Context& cx, const PixelState& ps, const Outputs& out, Coun
     }
     cnt.samples += std::uint64_t(cx.spp);
     cnt.depth_tests += ps.tests;
-    cnt.env_lookups += ps.lookups;
+    cnt.env_lookups += ps.lookups + (out.direct ? 1 : 0);
     cnt.rays += ps.rays;
     cnt.pixels_estimated += 1;
 }
 
 // The pixels of an open tile (TileSkip::open: every sample is provably open) whose
-// outputs need the sample directions — an environment map's look-ups, bent normals. No
-// depth test is made; each pixel's directions are shaded as open in the order sampling
-// shades them, so the result is the same bits. Counted as skipped (no samples taken),
-// with the look-ups it made.
+// outputs are not AO alone: an environment map's direct light (E(n) there: nothing is
+// occluded) and bent normals (which need the sample directions). No depth test is made;
+// each pixel's directions are shaded as open in the order sampling shades them, so the
+// result is the same bits. Counted as skipped (no samples taken), with the look-ups it
+// made.
 void shade_open_tile(const Context& cx, const Tile& t, const Outputs& out, Counters& cnt)
 {
     const Frame& f = cx.frame;
@@ -472,10 +489,13 @@ void shade_open_tile(const Context& cx, const Tile& t, const Outputs& out, Count
             if (!f.valid[size_t(y) * size_t(f.width) + size_t(x)])
                 continue;
             begin_pixel(cx, x, y, pattern.at(x, y), ps);
-            for (int j = 0; j < cx.spp; ++j) {
-                const glm::vec3& l = ps.pat[j];
-                shade_sample(cx, ps, l, camera_dir(ps, l), false, 0, no_hit, nullptr);
-            }
+            if (cx.want_bent)
+                for (int j = 0; j < cx.spp; ++j) {
+                    const glm::vec3& l = ps.pat[j];
+                    shade_sample(cx, ps, l, camera_dir(ps, l), false, 0, no_hit, nullptr);
+                }
+            else
+                ps.open = cx.spp;  // all that shading them as open would add
             end_pixel(cx, ps, out, made);
             ++n;
         }
@@ -517,7 +537,7 @@ struct Chunk {
     alignas(32) std::int64_t idx[kChunkProbes + 8];  // the pixel each point tests (0 where off screen)
     float wx[kChunkProbes + 8], wy[kChunkProbes + 8], wz[kChunkProbes + 8];  // the directions, camera space
     std::int64_t sender[kChunkProbes];           // per direction: the first occluded point's pixel, or −1
-    detail::EnvTable::Tap tap[kChunkProbes];     // per open direction under a map: its look-up's tap
+    detail::EnvTable::Tap tap[kChunkProbes];     // per occluded direction under a map: its look-up's tap
 };
 
 #if SSDO_SSE2
@@ -869,14 +889,16 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
 }
 
 
-// Under an environment map, the open directions' look-ups are found here and their
-// texels prefetched, and read a chunk later in stage 3: the table is ~1 MB at the
-// defaults, and the look-ups land all over it.
-inline void tap_open_directions(const Context& cx, const PixelState& ps, Chunk& c)
+// Under an environment map, the occluded directions' look-ups (add_light) are found here
+// and their texels prefetched, and read a chunk later in stage 3: the table is ~1 MB at
+// the defaults, and the look-ups land all over it.
+inline std::uint64_t occluded_directions(const Chunk& c) { return low_bits(c.j1 - c.j0) & ~c.open; }
+
+inline void tap_occluded_directions(const Context& cx, const PixelState& ps, Chunk& c)
 {
     if (!cx.env_table)
         return;
-    for (std::uint64_t m = c.open; m; m &= m - 1) {
+    for (std::uint64_t m = occluded_directions(c); m; m &= m - 1) {
         const int d = __builtin_ctzll(m);
         c.tap[d] = env_tap(cx, ps, ps.pat[c.j0 + d]);
         cx.env_table->prefetch(c.tap[d]);
@@ -884,11 +906,11 @@ inline void tap_open_directions(const Context& cx, const PixelState& ps, Chunk& 
 }
 
 #if SSDO_AVX2
-// tap_open_directions for the AVX2 kernels: the taps of eight directions at a time,
+// tap_occluded_directions for the AVX2 kernels: the taps of eight directions at a time,
 // without branches (the fold to the lower hemisphere is taken at random), by env_tap's
 // and EnvTable::tap's operations per lane: the same bits. Every direction's tap is found,
-// only the open ones are prefetched (and read).
-SSDO_TARGET_AVX2 void tap_open_directions_avx2(const Context& cx, const PixelState& ps, Chunk& c)
+// only the occluded ones are prefetched (and read).
+SSDO_TARGET_AVX2 void tap_occluded_directions_avx2(const Context& cx, const PixelState& ps, Chunk& c)
 {
     if (!cx.env_table)
         return;
@@ -942,7 +964,7 @@ SSDO_TARGET_AVX2 void tap_open_directions_avx2(const Context& cx, const PixelSta
         for (int l = 0; l < n; ++l)
             c.tap[g + l] = detail::EnvTable::Tap{et.data() + off[l], txs[l], tys[l]};
     }
-    for (std::uint64_t m = c.open; m; m &= m - 1)
+    for (std::uint64_t m = occluded_directions(c); m; m &= m - 1)
         et.prefetch(c.tap[__builtin_ctzll(m)]);
 }
 #endif
@@ -983,7 +1005,7 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
         ps.tests += std::uint64_t(K) * std::uint64_t(__builtin_popcountll(open));
         c.open = open;
 #if SSDO_AVX2
-        tap_open_directions_avx2(cx, ps, c);
+        tap_occluded_directions_avx2(cx, ps, c);
 #endif
         return;
     }
@@ -1004,7 +1026,7 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
         if (cx.senders)
             __builtin_prefetch(&cx.senders[size_t(j)]);
     }
-    tap_open_directions(cx, ps, c);
+    tap_occluded_directions(cx, ps, c);
 }
 
 // Stage 3: what each direction found, added in direction order.
@@ -1012,12 +1034,12 @@ void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
 {
     if (!cx.want_bent && !cx.want_indirect) {
         // AO, and the direct light of a map: shade_sample() would only count the open
-        // directions and add their look-ups, in direction order — as here, without a
-        // branch on each direction's outcome.
+        // directions and add the occluded ones' look-ups, in direction order — as here,
+        // without a branch on each direction's outcome.
         ps.open += __builtin_popcountll(c.open);
         if (cx.want_direct && !cx.env_constant)
-            for (std::uint64_t m = c.open; m; m &= m - 1)
-                add_open_light(cx, ps, c.tap[__builtin_ctzll(m)]);
+            for (std::uint64_t m = occluded_directions(c); m; m &= m - 1)
+                add_light(cx, ps, c.tap[__builtin_ctzll(m)]);
         return;
     }
     const glm::vec3 no_hit(0.0f);
@@ -1133,7 +1155,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     }
 
     Context cx{frame, s, env, false, false, false, false, false, {0, 0, 0}, 0, 0, 0, 0, 0, 0,
-               false, 0, 0, 0, 0, 0, 0, {}, {}, nullptr, nullptr, {}, nullptr, nullptr, false, {}, {}, {}};
+               false, 0, 0, 0, 0, 0, 0, {}, {}, nullptr, nullptr, {}, nullptr, nullptr, nullptr, false, {}, {}, {}};
     cx.want_ao = (s.effects & kEffectAO) != 0;
     cx.want_direct = (s.effects & kEffectDirect) != 0;
     // The bounce needs the senders' direct radiance: without the AOV there is no effect.
@@ -1157,9 +1179,12 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.wide = detail::wide_kernels_active();
     // The environment pre-filtered to that solid angle, as a table (env_table.h).
     detail::EnvTable env_table;
+    detail::IrradianceTable irradiance;
     if (cx.want_direct && !cx.env_constant) {
         env_table.build(env, cx.env_solid_angle, nthreads);
+        irradiance.build(env, 16, nthreads);
         cx.env_table = &env_table;
+        cx.irradiance = &irradiance;
     }
     {
         // Directions go to world space with the transpose of world_to_camera's rotation

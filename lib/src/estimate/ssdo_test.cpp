@@ -79,6 +79,41 @@ TEST(Estimate, OpenPlaneUnderUniformMapEqualsTheMapValue)
         }
 }
 
+// Under a map, the direct light of a surface that nothing shadows is the map's cosine-
+// weighted mean about its normal, with no sampling noise (the control variate of
+// add_light, ssdo.cpp): for L = 1 + 0.5·ω_y that is 1 + (2/3)·0.5·n_y — 4/3 on a floor
+// (n = +y), 1 on a wall facing the camera (n = +z) — at the defaults, blurred or not.
+TEST(Estimate, OpenPlaneUnderALinearMapIsItsCosineWeightedMean)
+{
+    const int W = 256, H = 128;
+    std::vector<float> px(size_t(W) * size_t(H) * 3);
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i)
+            for (int c = 0; c < 3; ++c)
+                px[3 * (size_t(j) * W + size_t(i)) + size_t(c)] = 1.0f + 0.5f * float(std::cos(kPi * (j + 0.5) / H));
+    Environment env;
+    ASSERT_TRUE(Environment::from_pixels(W, H, std::move(px), Environment::Up::Y, 0, env));
+    Plane wall{{0, 0, 1}, -6.0};
+    const struct {
+        Frame f;
+        float expected;
+    } cases[] = {{open_floor(64, 48), 4.0f / 3.0f}, {analytic_frame(64, 48, 60, {wall}), 1.0f}};
+    for (const auto& cs : cases)
+        for (bool blur : {true, false}) {
+            Settings s;
+            s.blur = blur;
+            Result r;
+            ASSERT_TRUE(compute(r, cs.f, env, s, 0));
+            // 3e-3: the irradiance table's own error (env_test.cpp); the open plane adds
+            // nothing (every direction is open, none is looked up).
+            for (size_t i = 0; i < cs.f.pixels(); ++i)
+                if (cs.f.valid[i]) {
+                    ASSERT_EQ(r.ao[i], 1.0f);
+                    ASSERT_NEAR(r.direct[3 * i], cs.expected, 3e-3f) << "pixel " << i << " blur " << blur;
+                }
+        }
+}
+
 TEST(Estimate, CornerMatchesClosedFormWithManySamples)
 {
     Frame f = corner_frame(0.0f);

@@ -55,7 +55,7 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
             p.effects |= kEffectDirect;
             p.steps.push_back({"direct", true, p.constant_environment
                                                    ? "constant environment: AO × L, no look-ups"
-                                                   : "environment map, pre-filtered to 2π/N per look-up"});
+                                                   : "environment map: its cosine-weighted mean about the normal, less the occluded directions' look-ups (pre-filtered to 2π/N)"});
         }
     } else {
         p.steps.push_back({"direct", false, "not requested"});
@@ -102,7 +102,11 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
     const bool estimate = (p.effects & kEffectAll) != 0;
     p.estimated_samples = estimate ? p.pixels_foreground * spp : 0;
     p.estimated_depth_tests = p.estimated_samples * std::uint64_t(s.line_steps);
-    p.estimated_env_lookups = (p.effects & kEffectDirect) && !p.constant_environment ? p.estimated_samples : 0;
+    // Under a map: one look-up of the irradiance table a foreground pixel, and one a
+    // direction that turns out occluded (at most all of them).
+    p.estimated_env_lookups = (p.effects & kEffectDirect) && !p.constant_environment && estimate
+                                  ? p.estimated_samples + p.pixels_foreground
+                                  : 0;
     dst = std::move(p);
     return Status::OK();
 }

@@ -50,8 +50,9 @@ TEST(Plan, ConstantEnvironmentShortcutEqualsFullPath)
     ASSERT_TRUE(compute(full, f, as_map, s, 0, &c2));
     EXPECT_EQ(c1.env_lookups, 0u) << "the shortcut must not look anything up";
     EXPECT_GT(c2.env_lookups, 0u);
-    // Same answer within float tolerance: the map path sums N look-ups of 0.5 and divides
-    // by N, the shortcut multiplies the open fraction by 0.5 — equal up to rounding.
+    // Same answer within float tolerance: the map path is 0.5 (the uniform map's cosine-
+    // weighted mean) less the occluded directions' 0.5 / N each, the shortcut the open
+    // fraction times 0.5 — equal up to rounding.
     for (size_t i = 0; i < shortcut.direct.size(); ++i)
         ASSERT_NEAR(shortcut.direct[i], full.direct[i], 1e-6f);
 }
@@ -319,9 +320,10 @@ TEST(Plan, TilesNearOccludersAreSampled)
 
 TEST(Plan, OpenTilesUnderAMapOrWithBentNormalsSkipOnlyTheDepthTests)
 {
-    // An environment map's direct light and bent normals need every open direction: a
-    // skipped tile still takes its directions (as open) but makes no depth test, and the
-    // result is the same bits as sampling it. Checked on the open floor and on a scene
+    // Under an environment map a skipped tile's direct light is the map's cosine-weighted
+    // mean about each normal (nothing is occluded), and bent normals need every
+    // direction: the tile takes those (as open) but makes no depth test, and the result is
+    // the same bits as sampling it. Checked on the open floor and on a scene
     // with occluders (a corner and a sphere), where only some tiles are skipped.
     Environment map;
     std::vector<float> px(8 * 4 * 3);
@@ -348,7 +350,7 @@ TEST(Plan, OpenTilesUnderAMapOrWithBentNormalsSkipOnlyTheDepthTests)
             Result r;
             ASSERT_TRUE(compute(r, *f, map, s, 0, &full));
         }
-        EXPECT_EQ(c.env_lookups, full.env_lookups) << where << ": a skipped pixel still looks up every direction";
+        EXPECT_EQ(c.env_lookups, full.env_lookups) << where << ": a skipped pixel makes the look-up a sampled open pixel makes";
         Settings bent = s;
         bent.bent_normals = true;
         expect_skip_equals_full(*f, Environment::constant(1, 1, 1), bent, c, where + ", bent normals");
