@@ -908,11 +908,13 @@ inline void tap_occluded_directions(const Context& cx, const PixelState& ps, Chu
 #if SSDO_AVX2
 // tap_occluded_directions for the AVX2 kernels: the taps of eight directions at a time,
 // without branches (the fold to the lower hemisphere is taken at random), by env_tap's
-// and EnvTable::tap's operations per lane: the same bits. Every direction's tap is found,
-// only the occluded ones are prefetched (and read).
+// and EnvTable::tap's operations per lane: the same bits. A group of eight with no
+// occluded direction is passed over (most are, as most directions are open); of the
+// others only the occluded directions' taps are kept and prefetched (and read).
 SSDO_TARGET_AVX2 void tap_occluded_directions_avx2(const Context& cx, const PixelState& ps, Chunk& c)
 {
-    if (!cx.env_table)
+    const std::uint64_t occ = occluded_directions(c);
+    if (!cx.env_table || !occ)
         return;
     const detail::EnvTable& et = *cx.env_table;
     const int nd = c.j1 - c.j0;
@@ -928,6 +930,9 @@ SSDO_TARGET_AVX2 void tap_occluded_directions_avx2(const Context& cx, const Pixe
     alignas(32) std::int32_t off[8];
     alignas(32) float txs[8], tys[8];
     for (int g = 0; g < nd; g += 8) {
+        const unsigned group = unsigned(occ >> g) & 0xffu;
+        if (!group)
+            continue;
         const __m256 lx = _mm256_loadu_ps(&cx.pat_x[j0 + size_t(g)]), ly = _mm256_loadu_ps(&cx.pat_y[j0 + size_t(g)]),
                      lz = _mm256_loadu_ps(&cx.pat_z[j0 + size_t(g)]);
         // env_tap: ww = l.x·Tw + l.y·Bw + l.z·Nw, left to right.
@@ -960,12 +965,12 @@ SSDO_TARGET_AVX2 void tap_occluded_directions_avx2(const Context& cx, const Pixe
         _mm256_store_ps(tys, _mm256_sub_ps(fy, _mm256_cvtepi32_ps(iy)));
         _mm256_store_si256(reinterpret_cast<__m256i*>(off),
                            _mm256_mullo_epi32(_mm256_add_epi32(_mm256_mullo_epi32(iy, stride), ix), three));
-        const int n = std::min(8, nd - g);
-        for (int l = 0; l < n; ++l)
+        for (unsigned m = group; m; m &= m - 1) {
+            const int l = __builtin_ctz(m);
             c.tap[g + l] = detail::EnvTable::Tap{et.data() + off[l], txs[l], tys[l]};
+            et.prefetch(c.tap[g + l]);
+        }
     }
-    for (std::uint64_t m = occluded_directions(c); m; m &= m - 1)
-        et.prefetch(c.tap[__builtin_ctzll(m)]);
 }
 #endif
 
