@@ -255,6 +255,17 @@ TEST(Estimate, BitIdenticalOnAnyThreadCount)
     EXPECT_EQ(a.ao, c.ao);
     EXPECT_EQ(a.indirect, b.indirect);
     EXPECT_EQ(a.direct, c.direct);
+    // Under a map: its tables (the pre-filtered map, the cosine-weighted mean) are built in
+    // parallel too.
+    Environment map;
+    std::vector<float> px(32 * 16 * 3);
+    for (size_t i = 0; i < px.size(); ++i)
+        px[i] = 0.2f + 0.1f * float((i * 7) % 11);
+    ASSERT_TRUE(Environment::from_pixels(32, 16, std::move(px), Environment::Up::Y, 10, map));
+    ASSERT_TRUE(compute(a, f, map, s, 1));
+    ASSERT_TRUE(compute(c, f, map, s, 7));
+    EXPECT_EQ(a.direct, c.direct);
+    EXPECT_EQ(a.beauty, c.beauty);
 }
 
 // The AVX2 kernels promise the SSE2 kernels' bits (estimate/kernels.h): every layer,
