@@ -376,7 +376,7 @@ inline detail::EnvTable::Tap env_tap(const Context& cx, const PixelState& ps, co
 // So L_dir = E(n) − (1/N) Σ_occluded L_in: the same expectation, exact where nothing is
 // occluded (no sampling noise on open surfaces), and only the occluded directions — the
 // few, usually — are looked up. L_in is pre-filtered to one sample's solid angle; tap is
-// where direction's look-up reads.
+// where the direction's look-up reads.
 inline void add_light(const Context& cx, PixelState& ps, const detail::EnvTable::Tap& tap)
 {
     float L[3];
@@ -449,9 +449,8 @@ void end_pixel(const Context& cx, const PixelState& ps, const Outputs& out, Coun
         // E(n) − (1/N) Σ_occluded L_in (add_light). It may dip below 0 where the occluded
         // directions happen to be the bright ones; the blur averages that out, and the
         // compose clamps what is left to ≥ 0.
-        const glm::vec3 Nw = ps.Nw;
         float E[3];
-        cx.irradiance->lookup(Nw.x, Nw.y, Nw.z, E);
+        cx.irradiance->lookup(ps.Nw.x, ps.Nw.y, ps.Nw.z, E);
         for (int c = 0; c < 3; ++c)
             out.direct[3 * i + size_t(c)] = E[c] - ps.occ_light[c] * inv;
     }
