@@ -887,7 +887,6 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
     c.on_screen = locate_points<Ortho>(cx, c) & low_bits(c.n);
 }
 
-
 // Under an environment map, the occluded directions' look-ups (add_light) are found here
 // and their texels prefetched, and read a chunk later in stage 3: the table is ~1 MB at
 // the defaults, and the look-ups land all over it.

@@ -53,9 +53,11 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
             p.steps.push_back({"direct", false, "the environment is black: written as zero, not estimated"});
         } else {
             p.effects |= kEffectDirect;
-            p.steps.push_back({"direct", true, p.constant_environment
-                                                   ? "constant environment: AO × L, no look-ups"
-                                                   : "environment map: its cosine-weighted mean about the normal, less the occluded directions' look-ups (pre-filtered to 2π/N)"});
+            p.steps.push_back({"direct", true,
+                               p.constant_environment
+                                   ? "constant environment: AO × L, no look-ups"
+                                   : "environment map: its cosine-weighted mean about the normal, less the occluded "
+                                     "directions' look-ups (pre-filtered to 2π/N)"});
         }
     } else {
         p.steps.push_back({"direct", false, "not requested"});

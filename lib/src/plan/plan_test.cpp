@@ -350,7 +350,8 @@ TEST(Plan, OpenTilesUnderAMapOrWithBentNormalsSkipOnlyTheDepthTests)
             Result r;
             ASSERT_TRUE(compute(r, *f, map, s, 0, &full));
         }
-        EXPECT_EQ(c.env_lookups, full.env_lookups) << where << ": a skipped pixel makes the look-up a sampled open pixel makes";
+        EXPECT_EQ(c.env_lookups, full.env_lookups)
+            << where << ": a skipped pixel makes the look-up a sampled open pixel makes";
         Settings bent = s;
         bent.bent_normals = true;
         expect_skip_equals_full(*f, Environment::constant(1, 1, 1), bent, c, where + ", bent normals");
