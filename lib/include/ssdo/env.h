@@ -20,6 +20,10 @@
 
 namespace ssdo {
 
+namespace detail {
+struct EnvCache;  // internal: what compute() derives from a map once (env/env_table.h)
+}
+
 /// Immutable, thread-safe environment light (scene-linear RGB radiance).
 class Environment {
 public:
@@ -53,6 +57,7 @@ public:
     struct Impl;
 
 private:
+    friend struct detail::EnvCache;
     std::shared_ptr<const Impl> impl_;
 };
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <ssdo/env.h>
 
+#include "env/env_table.h"
 #include "env/fast_atan2.h"
 #include "io/exr_check.h"
 
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <mutex>
 
 namespace ssdo {
 
@@ -39,6 +41,10 @@ struct Environment::Impl {
     // Mip chain of the lat-long map: level 0 is the file, each next level halves both
     // sizes by a 2×2 box (rows weighted by their solid angle, cos(latitude)).
     std::vector<Level> levels;
+    // Derived once, on first use (detail::EnvCache): mutable behind a once_flag, so the
+    // Environment stays immutable and thread-safe to its users.
+    mutable std::once_flag irradiance_once;
+    mutable detail::IrradianceTable irradiance;
 
     // Bilinear look-up at (u, v) ∈ [0, 1]²: longitude wraps, latitude clamps. u, v come
     // from lookup() in range, so the wrap is one compare each (no integer division).
@@ -235,5 +241,16 @@ void Environment::lookup(const double dir[3], float solid_angle, float rgb[3]) c
         rgb[0] = a[0], rgb[1] = a[1], rgb[2] = a[2];
     }
 }
+
+namespace detail {
+
+const IrradianceTable& EnvCache::irradiance(const Environment& env, int nthreads)
+{
+    const Environment::Impl& m = *env.impl_;
+    std::call_once(m.irradiance_once, [&] { m.irradiance.build(env, 16, nthreads); });
+    return m.irradiance;
+}
+
+}  // namespace detail
 
 }  // namespace ssdo

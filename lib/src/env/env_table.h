@@ -299,4 +299,14 @@ private:
     std::vector<float> rgb_;
 };
 
+/// What compute() derives from an environment map once and keeps with it (the
+/// Environment's shared, immutable state; thread-safe): its irradiance table, the same for
+/// every frame and every setting, so a sequence builds it once.
+struct EnvCache {
+    /// The map's IrradianceTable at compute()'s resolution (16 texels a face), built on the
+    /// first call with `nthreads` (the bits do not depend on it). Empty for a constant
+    /// environment.
+    static const IrradianceTable& irradiance(const Environment& env, int nthreads);
+};
+
 }  // namespace ssdo::detail

@@ -1181,13 +1181,13 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.rays = occluders ? &rays : nullptr;
     cx.wide = detail::wide_kernels_active();
     // The environment pre-filtered to that solid angle, as a table (env_table.h).
+    // The map's cosine-weighted mean about each normal is kept with the environment
+    // (built by the first call that needs it).
     detail::EnvTable env_table;
-    detail::IrradianceTable irradiance;
     if (cx.want_direct && !cx.env_constant) {
         env_table.build(env, cx.env_solid_angle, nthreads);
-        irradiance.build(env, 16, nthreads);
         cx.env_table = &env_table;
-        cx.irradiance = &irradiance;
+        cx.irradiance = &detail::EnvCache::irradiance(env, nthreads);
     }
     {
         // Directions go to world space with the transpose of world_to_camera's rotation
