@@ -76,8 +76,8 @@ public:
 
     /// lookup() in two halves, for a caller that finds the taps of many look-ups first
     /// and prefetches them (the table is larger than the first two cache levels).
-    /// estimate/ssdo.cpp's tap_open_directions_avx2 does these operations eight lanes at a
-    /// time and must stay their copy (Estimate.WideKernelsGiveTheSameBits checks).
+    /// estimate/ssdo.cpp's tap_occluded_directions_avx2 does these operations eight lanes
+    /// at a time and must stay their copy (Estimate.WideKernelsGiveTheSameBits checks).
     Tap tap(float x, float y, float z) const
     {
         const float ax = std::fabs(x), ay = std::fabs(y), az = std::fabs(z);

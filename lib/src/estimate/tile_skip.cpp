@@ -44,9 +44,10 @@
 // margins in (B) are ten times the rounding bounds; the test of ssdo_test / plan_test
 // compares skipping on and off bit for bit on planes, corners and spheres.
 //
-// Bent normals and an environment map's direct light need each sample's direction: there
-// compute() still takes a skipped tile's directions, as open, for their look-ups and sums
-// (ssdo.cpp, shade_open_tile), and only the depth tests are saved.
+// Bent normals and an environment map's direct light are not the constant open result:
+// there compute() shades a skipped tile's pixels itself (ssdo.cpp, shade_open_tile) — the
+// map's cosine-weighted mean about each normal, the bent normal from the directions taken
+// as open — and only the depth tests are saved.
 //
 // When the shortcut is not taken at all: ray-cast visibility (occluders may hide where
 // the depth buffer shows nothing), orthographic cameras (the argument above is for the

@@ -40,8 +40,9 @@ public:
     /// estimate_pixel() gives when all spp samples are open: AO = spp · (1/spp), direct =
     /// AO · L of the constant environment (when `direct` is allocated; compute() makes it
     /// from the blurred AO afterwards), indirect 0 (already zero) — and counts the tile.
-    /// Not for an environment map or bent normals: their open result needs the sample
-    /// directions (compute() shades those tiles' directions instead).
+    /// Not for an environment map or bent normals: their open result is per pixel (the
+    /// map's cosine-weighted mean about the normal; the mean open direction), which
+    /// compute() shades itself for those tiles.
     void fill(const Tile& t, std::vector<float>& ao, std::vector<float>& direct, Counters& cnt) const;
 
 private:
