@@ -247,7 +247,7 @@ namespace detail {
 const IrradianceTable& EnvCache::irradiance(const Environment& env, int nthreads)
 {
     const Environment::Impl& m = *env.impl_;
-    std::call_once(m.irradiance_once, [&] { m.irradiance.build(env, 16, nthreads); });
+    std::call_once(m.irradiance_once, [&] { m.irradiance.build(env, IrradianceTable::kFaceResolution, nthreads); });
     return m.irradiance;
 }
 

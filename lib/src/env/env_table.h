@@ -31,6 +31,15 @@
 
 namespace ssdo::detail {
 
+// Bilinear RGB between texel a, the next one, and the two a row (`stride` texels) below,
+// at fractions (tx, ty): the fetch of both tables below.
+inline void bilinear_rgb(const float* a, size_t stride, float tx, float ty, float out[3])
+{
+    const float* c = a + 3 * stride;
+    for (int k = 0; k < 3; ++k)
+        out[k] = (a[k] * (1 - tx) + a[3 + k] * tx) * (1 - ty) + (c[k] * (1 - tx) + c[3 + k] * tx) * ty;
+}
+
 class EnvTable {
     friend class IrradianceTable;  // its source directions are this map's
 
@@ -113,14 +122,7 @@ public:
         __builtin_prefetch(c + 5);
     }
 
-    void fetch(const Tap& t, float out[3]) const
-    {
-        const float* a = t.a;
-        const float* c = a + 3 * size_t(stride_);
-        const float tx = t.tx, ty = t.ty;
-        for (int k = 0; k < 3; ++k)
-            out[k] = (a[k] * (1 - tx) + a[3 + k] * tx) * (1 - ty) + (c[k] * (1 - tx) + c[3 + k] * tx) * ty;
-    }
+    void fetch(const Tap& t, float out[3]) const { bilinear_rgb(t.a, size_t(stride_), t.tx, t.ty, out); }
 
     int resolution() const { return r_; }
     /// The bordered table's row length in texels, and its RGB floats (for a vector form
@@ -174,6 +176,10 @@ private:
 /// exactly. Depends on the environment only: the same bits for any frame and nthreads.
 class IrradianceTable {
 public:
+    /// Texels a face that compute() uses (EnvCache): within 1.6e-3 of the closed form on a
+    /// linear map (env_test.cpp).
+    static constexpr int kFaceResolution = 16;
+
     /// A constant environment gives an empty table (its E is its mean).
     void build(const Environment& env, int face_resolution, int nthreads)
     {
@@ -181,33 +187,31 @@ public:
         rgb_.clear();
         if (env.is_constant())
             return;
+        // The source directions as planes (the loop below reads them two at a time): each
+        // direction, its solid angle wsa, its radiance times wsa (wr, wg, wb), its texel's
+        // angular half-width (a cap of its solid angle) and 1/(4·half).
         constexpr int kSrc = 64;
         const size_t ns = size_t(kSrc) * size_t(kSrc);
-        std::vector<double> dir(3 * ns), wl(3 * ns), wsa(ns), half(ns);
+        std::vector<double> dx(ns), dy(ns), dz(ns), wsa(ns), wr(ns), wg(ns), wb(ns), half(ns), inv4h(ns);
         double total = 0;
         for (int j = 0; j < kSrc; ++j)
             for (int i = 0; i < kSrc; ++i) {
                 const size_t s = size_t(j) * size_t(kSrc) + size_t(i);
-                double* d = &dir[3 * s];
+                double d[3];
                 EnvTable::decode((i + 0.5) / kSrc * 2.0 - 1.0, (j + 0.5) / kSrc * 2.0 - 1.0, d);
+                dx[s] = d[0], dy[s] = d[1], dz[s] = d[2];
                 const double l1 = std::fabs(d[0]) + std::fabs(d[1]) + std::fabs(d[2]);
                 wsa[s] = l1 * l1 * l1;  // 1/|p|³ with p = d / l1
                 total += wsa[s];
             }
         const float src_solid_angle = float(4.0 * kPi / double(ns));
         for (size_t s = 0; s < ns; ++s) {
+            const double d[3] = {dx[s], dy[s], dz[s]};
             float L[3];
-            env.lookup(&dir[3 * s], src_solid_angle, L);
+            env.lookup(d, src_solid_angle, L);
             wsa[s] *= 4.0 * kPi / total;
-            half[s] = std::sqrt(wsa[s] / kPi);  // a texel's angular half-width: a cap of its solid angle
-            for (int k = 0; k < 3; ++k)
-                wl[3 * s + size_t(k)] = double(L[k]) * wsa[s];
-        }
-        // The same as planes, for the loop below.
-        std::vector<double> dx(ns), dy(ns), dz(ns), wr(ns), wg(ns), wb(ns), inv4h(ns);
-        for (size_t s = 0; s < ns; ++s) {
-            dx[s] = dir[3 * s], dy[s] = dir[3 * s + 1], dz[s] = dir[3 * s + 2];
-            wr[s] = wl[3 * s], wg[s] = wl[3 * s + 1], wb[s] = wl[3 * s + 2];
+            wr[s] = double(L[0]) * wsa[s], wg[s] = double(L[1]) * wsa[s], wb[s] = double(L[2]) * wsa[s];
+            half[s] = std::sqrt(wsa[s] / kPi);
             inv4h[s] = 1.0 / (4.0 * half[s]);
         }
         f_ = face_resolution;
@@ -273,10 +277,8 @@ public:
         const float fy = std::clamp((sv + 1.0f) * half + 0.5f, 0.0f, float(f_) + 0.999f);
         const int x0 = int(fx), y0 = int(fy);
         const float tx = fx - float(x0), ty = fy - float(y0);
-        const float* p = &rgb_[3 * ((size_t(face) * size_t(stride_) + size_t(y0)) * size_t(stride_) + size_t(x0))];
-        const float* q = p + 3 * size_t(stride_);
-        for (int k = 0; k < 3; ++k)
-            out[k] = (p[k] * (1 - tx) + p[3 + k] * tx) * (1 - ty) + (q[k] * (1 - tx) + q[3 + k] * tx) * ty;
+        bilinear_rgb(&rgb_[3 * ((size_t(face) * size_t(stride_) + size_t(y0)) * size_t(stride_) + size_t(x0))],
+                     size_t(stride_), tx, ty, out);
     }
 
 private:
@@ -303,7 +305,7 @@ private:
 /// Environment's shared, immutable state; thread-safe): its irradiance table, the same for
 /// every frame and every setting, so a sequence builds it once.
 struct EnvCache {
-    /// The map's IrradianceTable at compute()'s resolution (16 texels a face), built on the
+    /// The map's IrradianceTable at IrradianceTable::kFaceResolution, built on the
     /// first call with `nthreads` (the bits do not depend on it). Empty for a constant
     /// environment.
     static const IrradianceTable& irradiance(const Environment& env, int nthreads);

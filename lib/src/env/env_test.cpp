@@ -140,7 +140,7 @@ TEST(Environment, IrradianceTableIsTheCosineWeightedMean)
     const float a = 1.0f, b = 0.5f;
     const Environment e = linear_map(a, b);
     detail::IrradianceTable irr;
-    irr.build(e, 16, 0);  // compute()'s resolution
+    irr.build(e, detail::IrradianceTable::kFaceResolution, 0);  // compute()'s resolution
     ASSERT_FALSE(irr.empty());
     const double normals[][3] = {{0, 1, 0}, {0, -1, 0}, {1, 0, 0}, {0, 0, -1}, {0.6, 0.8, 0}, {-0.3, -0.5, 0.81},
                                  {0.48, 0.6, -0.64}, {0.0, 0.28, 0.96}};
@@ -157,6 +157,6 @@ TEST(Environment, IrradianceTableIsTheCosineWeightedMean)
         EXPECT_NEAR(E[1], 0.25f, 1e-6f) << "a uniform map is its value (weights normalised per normal)";
     }
     detail::IrradianceTable none;
-    none.build(Environment::constant(1, 1, 1), 16, 0);
+    none.build(Environment::constant(1, 1, 1), detail::IrradianceTable::kFaceResolution, 0);
     EXPECT_TRUE(none.empty());
 }

@@ -106,9 +106,8 @@ Status make_plan(Plan& dst, const Frame& frame, const Environment& env, const Se
     p.estimated_depth_tests = p.estimated_samples * std::uint64_t(s.line_steps);
     // Under a map: one look-up of the irradiance table a foreground pixel, and one a
     // direction that turns out occluded (at most all of them).
-    p.estimated_env_lookups = (p.effects & kEffectDirect) && !p.constant_environment && estimate
-                                  ? p.estimated_samples + p.pixels_foreground
-                                  : 0;
+    p.estimated_env_lookups =
+        (p.effects & kEffectDirect) && !p.constant_environment ? p.estimated_samples + p.pixels_foreground : 0;
     dst = std::move(p);
     return Status::OK();
 }
