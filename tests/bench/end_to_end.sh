@@ -12,6 +12,11 @@
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+# What it needs (oiiotool, /usr/bin/time) and a build, unless BUILD_DIR names one (used as it is).
+bash "$ROOT/scripts/setup.sh"
+if [[ -z ${BUILD_DIR:-} ]]; then
+    bash "$ROOT/scripts/build.sh" >/dev/null
+fi
 BUILD_DIR=${BUILD_DIR:-$ROOT/build}
 SIZE=${SIZE:-1920x1080}
 RUNS=${RUNS:-3}
@@ -23,7 +28,7 @@ OUT=${1:-$(mktemp -d /tmp/ssdo_e2e.XXXXXX)}
 mkdir -p "$OUT"
 
 for tool in "$SSDO" "$BENCH"; do
-    [[ -x $tool ]] || { echo "end_to_end.sh: $tool not built (bash scripts/build.sh, or set BUILD_DIR)" >&2; exit 2; }
+    [[ -x $tool ]] || { echo "end_to_end.sh: $tool not built (bash scripts/build.sh, or unset BUILD_DIR)" >&2; exit 2; }
 done
 command -v oiiotool >/dev/null || { echo "end_to_end.sh: oiiotool not found (apt-get install openimageio-tools)" >&2; exit 2; }
 [[ -x /usr/bin/time ]] || { echo "end_to_end.sh: /usr/bin/time not found (apt-get install time)" >&2; exit 2; }

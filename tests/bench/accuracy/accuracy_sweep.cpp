@@ -27,6 +27,13 @@
 //   new/delete, which every allocation of libssdo, OIIO and the C++ runtime goes through).
 //   Embree's BVH, allocated by Embree's own aligned allocator, is not in it.
 //
+// Your own shot (--shot FILE --ref-ao LAYER --radius R): the grid runs on one renderer
+// frame instead, against that renderer's own ray-traced passes in the same file (an AO
+// pass, optionally the diffuse direct and indirect light of an environment-lit shot):
+// what each setting costs and how far it lands from the renderer on *your* kind of shot.
+// Target "shot"; no Embree rows (there is no mesh). Pixels where the reference is not
+// finite, or outside its part's data window, are left out of the metrics.
+//
 // Depth peel (peel.h), when the library has it (SSDO_SWEEP_PEEL): SSDO with ray-cast
 // visibility against occluders rebuilt per frame — from the first layer alone
 // ("Peel-layer"), the first layer plus a second-hit depth layer as a renderer's Zback
@@ -393,6 +400,9 @@ struct Options {
     // Grid overrides (comma-separated lists; empty = the grid's own).
     std::string samples, interleave, steps, blur, estimators, range_check;
     std::vector<std::string> scenes;
+    // --shot: a renderer's frame and the layers of its reference passes.
+    std::string shot, ref_ao, ref_direct, ref_indirect, env_map, env_up = "y";
+    float radius = 0;  // the renderer's AO distance, in scene units (required with --shot)
 };
 
 std::vector<float> float_list(const std::string& text, std::vector<float> fallback)
@@ -441,7 +451,79 @@ void usage()
                  "                      [--runs N] [--ref-samples N] [--embree-max N] [--no-fixture]\n"
                  "                      [--scene NAME]... [--images]\n"
                  "                      [--estimators SSDO,GTAO,Bitmask] [--samples LIST] [--interleave LIST]\n"
-                 "                      [--steps LIST] [--blur 0,1] [--range-check LIST]\n";
+                 "                      [--steps LIST] [--blur 0,1] [--range-check LIST]\n"
+                 "       accuracy_sweep --out DIR --shot FILE.exr --ref-ao LAYER --radius R\n"
+                 "                      [--ref-direct LAYER] [--ref-indirect LAYER] [--env MAP [--env-up y|z]]\n"
+                 "                      [grid options as above]\n"
+                 "  --shot: your renderer's frame instead of the built-in scenes and the fixture, against\n"
+                 "  its own passes in the same file (LAYER: a channel, or a layer with .R/.G/.B, .Y or .V;\n"
+                 "  in any part). R = the renderer's AO distance in scene units.\n";
+}
+
+// A reference pass of a renderer's file, resampled onto frame f's data window (as 1 or 3
+// floats a pixel; NaN where the pass's part does not cover a pixel). `name` is a channel
+// ("AO.R"), a layer whose channels are name.R/.G/.B (3) or name.Y/.R/.V (1), or a part of
+// that name with R/G/B (Y/R/V) channels. Searched in every part. False with `err` naming
+// the file and the layer when it is not there.
+bool read_reference(const std::string& path, const std::string& name, int channels, const ssdo::Frame& f,
+                    std::vector<float>& out, std::string& err)
+{
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) {
+        err = path + ": cannot open (" + OIIO::geterror() + ")";
+        return false;
+    }
+    const char* rgb[3] = {"R", "G", "B"};
+    const char* grey[3] = {"Y", "R", "V"};
+    for (int part = 0; in->seek_subimage(part, 0); ++part) {
+        const OIIO::ImageSpec spec = in->spec();
+        const std::string part_name = spec.get_string_attribute("name");
+        // The channel indices of this part, if it holds the pass.
+        std::vector<int> idx;
+        auto find = [&](const std::string& prefix) {
+            idx.clear();
+            if (channels == 3) {
+                for (const char* c : rgb)
+                    if (int i = spec.channelindex(prefix + c); i >= 0)
+                        idx.push_back(i);
+                if (idx.size() != 3)
+                    idx.clear();
+            } else {
+                for (const char* c : grey)
+                    if (int i = spec.channelindex(prefix + c); i >= 0) {
+                        idx.push_back(i);
+                        break;
+                    }
+            }
+            return !idx.empty();
+        };
+        if (channels == 1 && spec.channelindex(name) >= 0)
+            idx = {spec.channelindex(name)};
+        else if (!find(name + ".") && !(part_name == name && find("")))
+            continue;
+        const int W = spec.width, H = spec.height;
+        std::vector<float> px(size_t(W) * size_t(H));
+        out.assign(f.pixels() * size_t(channels), std::numeric_limits<float>::quiet_NaN());
+        for (int c = 0; c < channels; ++c) {
+            if (!in->read_image(part, 0, idx[size_t(c)], idx[size_t(c)] + 1, OIIO::TypeDesc::FLOAT, px.data())) {
+                err = path + ": cannot read " + spec.channelnames[size_t(idx[size_t(c)])] + " of part " +
+                      std::to_string(part) + " (" + in->geterror() + ")";
+                return false;
+            }
+            for (int y = 0; y < f.height; ++y)
+                for (int x = 0; x < f.width; ++x) {
+                    const int sx = x + f.origin_x - spec.x, sy = y + f.origin_y - spec.y;
+                    if (sx >= 0 && sy >= 0 && sx < W && sy < H)
+                        out[(size_t(y) * size_t(f.width) + size_t(x)) * size_t(channels) + size_t(c)] =
+                            px[size_t(sy) * size_t(W) + size_t(sx)];
+                }
+        }
+        return true;
+    }
+    err = path + ": no reference layer '" + name + "' (" +
+          (channels == 3 ? "wanted " + name + ".R/.G/.B" : "wanted " + name + " or " + name + ".Y/.R/.V") +
+          ", in any part)";
+    return false;
 }
 
 std::string csv_metric(const Metric& m)
@@ -450,6 +532,14 @@ std::string csv_metric(const Metric& m)
         return ",,";
     char buf[128];
     std::snprintf(buf, sizeof buf, "%.6g,%.6g,%.6g", m.rmse, m.mae, m.dssim);
+    return buf;
+}
+
+// A float as %g ("1", "0.25").
+std::string fmt_g(float v)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", double(v));
     return buf;
 }
 
@@ -501,6 +591,13 @@ int main(int argc, char** argv)
         else if (a == "--estimators") o.estimators = next();
         else if (a == "--range-check") o.range_check = next();
         else if (a == "--scene") o.scenes.push_back(next());
+        else if (a == "--shot") o.shot = next();
+        else if (a == "--ref-ao") o.ref_ao = next();
+        else if (a == "--ref-direct") o.ref_direct = next();
+        else if (a == "--ref-indirect") o.ref_indirect = next();
+        else if (a == "--env") o.env_map = next();
+        else if (a == "--env-up") o.env_up = next();
+        else if (a == "--radius") o.radius = float(std::atof(next().c_str()));
         else if (a == "--help" || a == "-h") {
             usage();
             return 0;
@@ -509,7 +606,27 @@ int main(int argc, char** argv)
             return 2;
         }
     }
-    if (o.scenes.empty())
+    if (!o.shot.empty()) {
+        // Your shot alone: the built-in scenes and the fixture only with --scene.
+        if (o.ref_ao.empty() || !(o.radius > 0)) {
+            std::cerr << "accuracy_sweep: --shot needs --ref-ao LAYER (the renderer's AO pass) and --radius R "
+                         "(its AO distance, scene units)\n";
+            return 2;
+        }
+        if (!o.scenes.empty()) {
+            std::cerr << "accuracy_sweep: --shot runs alone (a sweep's means are over frames of one kind): "
+                         "no --scene with it\n";
+            return 2;
+        }
+        if (o.env_up != "y" && o.env_up != "z") {
+            std::cerr << "accuracy_sweep: --env-up is y or z, not " << o.env_up << "\n";
+            return 2;
+        }
+        o.fixture = false;
+    } else if (o.radius > 0) {
+        std::cerr << "accuracy_sweep: --radius goes with --shot (the built-in scenes' references are at radius 1)\n";
+        return 2;
+    } else if (o.scenes.empty())
         o.scenes = ssdo::builtin_scene_names();
     if (o.data_dir.empty())
         o.data_dir = SSDO_TEST_DATA_DIR;
@@ -606,6 +723,56 @@ int main(int argc, char** argv)
         t.mask = interior_mask(t.frame);
         targets.push_back(std::move(t));
     }
+    if (!o.shot.empty()) {
+        Target t;
+        t.name = "shot";
+        if (ssdo::Status st = ssdo::read_frame(t.frame, o.shot); !st) {
+            std::cerr << "accuracy_sweep: " << st.message() << "\n";
+            return 1;
+        }
+        if (o.env_map.empty())
+            t.env = ssdo::Environment::constant(1, 1, 1);
+        else if (ssdo::Status st = ssdo::Environment::load(
+                     o.env_map, o.env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y, 0, t.env);
+                 !st) {
+            std::cerr << "accuracy_sweep: " << st.message() << "\n";
+            return 1;
+        }
+        std::string err;
+        if (!read_reference(o.shot, o.ref_ao, 1, t.frame, t.truth.ao, err) ||
+            (!o.ref_direct.empty() && !read_reference(o.shot, o.ref_direct, 3, t.frame, t.truth.direct, err)) ||
+            (!o.ref_indirect.empty() && !read_reference(o.shot, o.ref_indirect, 3, t.frame, t.truth.indirect, err))) {
+            std::cerr << "accuracy_sweep: " << err << "\n";
+            return 1;
+        }
+        t.mask = interior_mask(t.frame);
+        // Not measured where a reference is not finite (or its part does not cover the pixel).
+        size_t kept = 0;
+        for (size_t i = 0; i < t.frame.pixels(); ++i) {
+            bool ok = std::isfinite(t.truth.ao[i]);
+            for (const std::vector<float>* l : {&t.truth.direct, &t.truth.indirect})
+                for (size_t c = 0; c < l->size() / t.frame.pixels(); ++c)
+                    ok = ok && std::isfinite((*l)[3 * i + c]);
+            t.mask[i] = t.mask[i] && ok;
+            kept += t.mask[i];
+        }
+        if (!kept) {
+            std::cerr << "accuracy_sweep: " << o.shot << ": no interior pixel with a finite reference to measure\n";
+            return 1;
+        }
+        std::cerr << "[" << int(elapsed()) << " s] target shot " << o.shot << ": " << t.frame.width << "x"
+                  << t.frame.height << ", " << kept << " interior pixels measured, radius " << o.radius << "\n";
+        targets.push_back(std::move(t));
+    }
+    if (targets.empty()) {
+        std::cerr << "accuracy_sweep: no frame to sweep (--scene, the fixture or --shot)\n";
+        return 2;
+    }
+
+    // The settings every row starts from: the defaults, at the shot's radius.
+    Settings base;
+    if (o.radius > 0)
+        base.radius = o.radius;
 
     // ---- the grid ----
     struct Config {
@@ -662,6 +829,7 @@ int main(int argc, char** argv)
                             continue;
                         for (float rc : range_list) {
                         Config c;
+                        c.s = base;
                         c.family = estimator_name(est);
                         c.s.estimator = est;
                         c.s.samples = N;
@@ -718,7 +886,7 @@ int main(int argc, char** argv)
                 for (const Target& t : targets) {
                     if (!t.builtin && src != 0)
                         continue;
-                    Settings s;
+                    Settings s = base;
                     s.samples = N;  // interleave 2, blurred: the defaults; line_steps do not apply
                     Job j;
                     j.family = src == 0 ? "Peel-layer" : src == 1 ? "Peel-2layers" : "Peel-mesh";
@@ -804,7 +972,7 @@ int main(int argc, char** argv)
             if (!t.truth.ao.empty())
                 write_png(dir + "/" + t.name + "_truth.png", t.truth.ao, t.frame.width, t.frame.height);
             for (auto est : {Settings::Estimator::SSDO, Settings::Estimator::GTAO, Settings::Estimator::Bitmask}) {
-                Settings s;
+                Settings s = base;
                 s.estimator = est;
                 ssdo::Result r;
                 if (run_estimator(r, t, s))
@@ -817,7 +985,7 @@ int main(int argc, char** argv)
     // Warm-up: thread start-up, page faults, OIIO/OCIO lazy initialisation.
     {
         ssdo::Result r;
-        run_estimator(r, targets.front(), Settings{});
+        run_estimator(r, targets.front(), base);
     }
     std::cerr << "[" << int(elapsed()) << " s] " << jobs.size() << " jobs (" << configs.size()
               << " screen-space settings on " << targets.size() << " frames, peel, Embree), " << o.runs
@@ -871,6 +1039,9 @@ int main(int argc, char** argv)
     info << "grid=" << o.grid << " width=" << o.width << " height=" << o.height << " runs=" << o.runs
          << " ref_samples=" << o.ref_samples << " configs=" << configs.size() << " targets=" << targets.size()
          << " hw_threads=" << std::thread::hardware_concurrency() << " seconds=" << elapsed()
+         << (o.shot.empty() ? "" : " shot=" + o.shot + " ref_ao=" + o.ref_ao +
+                                  (o.ref_direct.empty() ? "" : " ref_direct=" + o.ref_direct) +
+                                  (o.ref_indirect.empty() ? "" : " ref_indirect=" + o.ref_indirect) + " radius=" + fmt_g(base.radius))
          << " metric_seconds=" << metric_seconds << " maxrss_mb=" << maxrss_mb() << " ssdo=" << ssdo::version()
          << "\n";
     std::cerr << "[" << int(elapsed()) << " s] done: " << o.out << "/sweep.csv\n";

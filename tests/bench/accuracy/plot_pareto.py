@@ -19,6 +19,10 @@ SSDO_indirect each within (1 + tolerance) of the best of that layer under the bu
 since the default estimator has to produce all three — and with the SSAO RMSE against
 Cycles' AO pass on the fixture as a fourth column, since users judge the result next to a
 real renderer's pass (DEFAULT_LAYERS).
+
+A sweep of your own shot (accuracy_sweep --shot: target "shot", against the renderer's own
+passes in the file) is plotted alone: time and error of that frame, the rule over the
+layers it has a reference for, and SSAO 1 - SSIM against time in the second panel.
 """
 import argparse
 import csv
@@ -33,6 +37,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 FIXTURE = "cycles_fixture"
+SHOT = "shot"
 SCREEN = ("SSDO", "GTAO", "Bitmask")
 STYLE = {
     "SSDO": dict(marker="o", color="#1f77b4", label="SSDO (Ritschel 2009)"),
@@ -173,6 +178,12 @@ def main():
                 k, v = line.split(":", 1)
                 machine[k.strip()] = v.strip()
     runinfo = open(os.path.join(out, "run.txt")).read().strip() if os.path.exists(os.path.join(out, "run.txt")) else ""
+    run_kv = dict(kv.split("=", 1) for kv in (runinfo.splitlines()[-1].split() if runinfo else []) if "=" in kv)
+    shot_mode = any(r["target"] == SHOT for r in rows)
+    default_layers = DEFAULT_LAYERS
+    if shot_mode:
+        # The layers the shot has a reference pass for (SSAO always).
+        default_layers = tuple(l for l in LAYERS if any(not math.isnan(num(r[f"{l}_rmse"])) for r in rows))
 
     scene_pts = [a for a in agg if "time_ms" in a]
     screen = [a for a in scene_pts if a["family"] in SCREEN]
@@ -181,13 +192,13 @@ def main():
     front = pareto(scene_pts, "time_ms", "ao_rmse")
     front_screen = pareto(screen, "time_ms", "ao_rmse")
     chosen_ao, best_ao = choose(screen, args.budget_ms, args.tolerance, ("ao",))
-    chosen_all, best_all = choose(ssdo, args.budget_ms, args.tolerance, DEFAULT_LAYERS)
+    chosen_all, best_all = choose(ssdo, args.budget_ms, args.tolerance, default_layers)
     # The same rules on CPU time (all threads of the process), which other processes' load
     # does not inflate: a budget of budget_ms per core.
     ncores = int(machine.get("nproc", "2") or 2)
     cpu_budget = args.budget_ms * ncores
     chosen_ao_cpu, _ = choose(screen, cpu_budget, args.tolerance, ("ao",), "cpu_ms")
-    chosen_all_cpu, _ = choose(ssdo, cpu_budget, args.tolerance, DEFAULT_LAYERS, "cpu_ms")
+    chosen_all_cpu, _ = choose(ssdo, cpu_budget, args.tolerance, default_layers, "cpu_ms")
     default_key = ("SSDO", 64, 2, 4, 1)
     default = next((a for a in scene_pts if a["key"] == default_key), None)
 
@@ -221,17 +232,27 @@ def main():
                    lw=2, label=f"rule, all layers: SSDO {chosen_all['label']}")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel(f"time per frame, ms ({width}x{height}, mean of the built-in scenes; "
-                  f"{machine.get('nproc', '?')} cores)")
-    ax.set_ylabel("SSAO RMSE vs Embree 1024 spp (interior pixels)")
-    ax.set_title("Built-in scenes (cornell, spheres, pillars)")
+    if shot_mode:
+        ax.set_xlabel(f"time per frame, ms ({width}x{height}; {machine.get('nproc', '?')} cores)")
+        ax.set_ylabel(f"SSAO RMSE vs the shot's {run_kv.get('ref_ao', 'AO')} pass (interior pixels)")
+        ax.set_title(f"Your shot {os.path.basename(run_kv.get('shot', '?'))}, radius {run_kv.get('radius', '?')}")
+    else:
+        ax.set_xlabel(f"time per frame, ms ({width}x{height}, mean of the built-in scenes; "
+                      f"{machine.get('nproc', '?')} cores)")
+        ax.set_ylabel("SSAO RMSE vs Embree 1024 spp (interior pixels)")
+        ax.set_title("Built-in scenes (cornell, spheres, pillars)")
     ax.grid(True, which="both", alpha=0.25)
     ax.annotate(f"budget {args.budget_ms:.0f} ms", (args.budget_ms, ax.get_ylim()[0]), textcoords="offset points",
                 xytext=(3, 5), fontsize=8, color="grey")
     ax.legend(fontsize=7.5, loc="upper right", framealpha=0.9)
 
     ax = axes[1]
-    fx_pts = [a for a in agg if "fx_time_ms" in a and not math.isnan(a.get("fx_ao_rmse", math.nan))]
+    if shot_mode:
+        # The same frame's structure: SSAO 1 - SSIM against time.
+        fx_pts = [dict(a, fx_time_ms=a["time_ms"], fx_ao_rmse=a["ao_dssim"]) for a in scene_pts
+                  if not math.isnan(a.get("ao_dssim", math.nan))]
+    else:
+        fx_pts = [a for a in agg if "fx_time_ms" in a and not math.isnan(a.get("fx_ao_rmse", math.nan))]
     for fam, st in STYLE.items():
         pts = [a for a in fx_pts if a["family"] == fam]
         if pts:
@@ -241,13 +262,20 @@ def main():
     ax.step([p["x"] for p in fx_front], [p["y"] for p in fx_front], where="post", color="black", lw=1.2, ls="--",
             label="Pareto front")
     for c, col in ((default, "black"), (chosen_ao, "red")):
-        if c and "fx_time_ms" in c:
+        if c and shot_mode:
+            ax.scatter([c["time_ms"]], [c["ao_dssim"]], s=260, facecolors="none", edgecolors=col, lw=1.8)
+        elif c and "fx_time_ms" in c:
             ax.scatter([c["fx_time_ms"]], [c["fx_ao_rmse"]], s=260, facecolors="none", edgecolors=col, lw=1.8)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel(f"time per frame, ms ({fx_size})")
-    ax.set_ylabel("SSAO RMSE vs Cycles' AO pass (interior pixels)")
-    ax.set_title("Cycles fixture tests/data/spheres.exr (no mesh: no Embree rows)")
+    if shot_mode:
+        ax.set_xlabel(f"time per frame, ms ({width}x{height})")
+        ax.set_ylabel(f"SSAO 1 - SSIM vs the shot's {run_kv.get('ref_ao', 'AO')} pass (interior pixels)")
+        ax.set_title("The same shot: structure (1 - SSIM) against time")
+    else:
+        ax.set_xlabel(f"time per frame, ms ({fx_size})")
+        ax.set_ylabel("SSAO RMSE vs Cycles' AO pass (interior pixels)")
+        ax.set_title("Cycles fixture tests/data/spheres.exr (no mesh: no Embree rows)")
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=7.5, loc="upper right", framealpha=0.9)
     fig.suptitle("ssdo: accuracy vs time (log-log; lower left is better)", fontsize=12)
@@ -259,23 +287,36 @@ def main():
     L.append(f"Machine: {machine.get('cpu', '?')}, {machine.get('nproc', '?')} cores, {machine.get('memory', '?')}; "
              f"load average {machine.get('loadavg before', '?')} before, {machine.get('loadavg after', '?')} after; "
              f"sweep wall time {machine.get('wall seconds', '?')} s.  ")
-    L.append(f"Frames: built-in scenes {width}x{height} (mean of {scene_pts[0].get('scenes', '?')}), fixture {fx_size}. "
-             f"Time: median of the runs, all cores. Heap: peak operator-new bytes during the call.  ")
+    if shot_mode:
+        refs = ", ".join(f"{l} against {run_kv[k]}" for l, k in (("SSAO", "ref_ao"), ("SSDO_direct", "ref_direct"),
+                                                                 ("SSDO_indirect", "ref_indirect")) if run_kv.get(k))
+        L.append(f"Frame: your shot {run_kv.get('shot', '?')} {width}x{height}, radius {run_kv.get('radius', '?')}; "
+                 f"errors over its interior pixels: {refs}. "
+                 f"Time: median of the runs, all cores. Heap: peak operator-new bytes during the call.  ")
+    else:
+        L.append(f"Frames: built-in scenes {width}x{height} (mean of {scene_pts[0].get('scenes', '?')}), fixture {fx_size}. "
+                 f"Time: median of the runs, all cores. Heap: peak operator-new bytes during the call.  ")
     if runinfo:
         L.append(f"Run: `{runinfo.splitlines()[-1]}`")
     L.append("")
     hdr = ("| family | setting | work/px | time ms | CPU ms | heap MB | SSAO RMSE | SSAO MAE | SSAO 1−SSIM | direct RMSE "
            "| indirect RMSE | Cycles AO RMSE | Cycles DiffDir RMSE | Cycles DiffInd RMSE |")
     sep = "|" + "---|" * 14
+    if shot_mode:  # no fixture columns
+        hdr = hdr[:hdr.index("| Cycles AO RMSE")] + "|"
+        sep = "|" + "---|" * 11
 
     def line(a):
-        return (f"| {a['family']} | {a['label']} | {a['work']} | {fmt(a['time_ms'], 1)} | {fmt(a.get('cpu_ms'), 0)} "
-                f"| {fmt(a['heap_mb'], 1)} "
-                f"| {fmt(a['ao_rmse'])} | {fmt(a['ao_mae'])} | {fmt(a['ao_dssim'])} | {fmt(a['direct_rmse'])} "
-                f"| {fmt(a['indirect_rmse'])} | {fmt(a.get('fx_ao_rmse'))} | {fmt(a.get('fx_direct_rmse'))} "
-                f"| {fmt(a.get('fx_indirect_rmse'))} |")
+        s = (f"| {a['family']} | {a['label']} | {a['work']} | {fmt(a['time_ms'], 1)} | {fmt(a.get('cpu_ms'), 0)} "
+             f"| {fmt(a['heap_mb'], 1)} "
+             f"| {fmt(a['ao_rmse'])} | {fmt(a['ao_mae'])} | {fmt(a['ao_dssim'])} | {fmt(a['direct_rmse'])} "
+             f"| {fmt(a['indirect_rmse'])} |")
+        if not shot_mode:
+            s += f" {fmt(a.get('fx_ao_rmse'))} | {fmt(a.get('fx_direct_rmse'))} | {fmt(a.get('fx_indirect_rmse'))} |"
+        return s
 
-    L.append("#### The Pareto front of the screen-space estimators (built-in scenes: SSAO RMSE against time)")
+    L.append("#### The Pareto front of the screen-space estimators ("
+             + ("your shot" if shot_mode else "built-in scenes") + ": SSAO RMSE against time)")
     L.append("")
     L.append(hdr)
     L.append(sep)
@@ -302,13 +343,14 @@ def main():
         d["family"] = "SSDO (default)"
         L.append(line(d))
     L.append("")
-    L.append("#### Embree brute-force ray tracing against the 1024-spp reference")
-    L.append("")
-    L.append(hdr)
-    L.append(sep)
-    for a in embree:
-        L.append(line(a))
-    L.append("")
+    if embree:
+        L.append("#### Embree brute-force ray tracing against the 1024-spp reference")
+        L.append("")
+        L.append(hdr)
+        L.append(sep)
+        for a in embree:
+            L.append(line(a))
+        L.append("")
     L.append("#### The default by the rule")
     L.append("")
     tol = int(round(args.tolerance * 100))
@@ -316,23 +358,32 @@ def main():
         L.append(f"- SSAO, all screen-space estimators: best SSAO RMSE within {args.budget_ms:.0f} ms is "
                  f"{fmt(best_ao['ao'])}; the cheapest setting within {tol} % of it is **{chosen_ao['family']} "
                  f"{chosen_ao['label']}** (`{settings_text(chosen_ao)}`): {fmt(chosen_ao['time_ms'], 1)} ms, SSAO RMSE "
-                 f"{fmt(chosen_ao['ao_rmse'])}, Cycles AO RMSE {fmt(chosen_ao.get('fx_ao_rmse'))}.")
-    if chosen_all:
+                 f"{fmt(chosen_ao['ao_rmse'])}"
+                 + ("." if shot_mode else f", Cycles AO RMSE {fmt(chosen_ao.get('fx_ao_rmse'))}."))
+    if chosen_all and shot_mode:
+        names = {"ao": "SSAO", "direct": "SSDO_direct", "indirect": "SSDO_indirect"}
+        L.append(f"- Every layer the shot has a reference for, SSDO: best within {args.budget_ms:.0f} ms "
+                 + ", ".join(f"{names[l]} {fmt(best_all[l])}" for l in default_layers)
+                 + f"; the cheapest SSDO setting within {tol} % of each is **{chosen_all['label']}** "
+                 f"(`{settings_text(chosen_all)}`): {fmt(chosen_all['time_ms'], 1)} ms, RMSE "
+                 + " / ".join(fmt(chosen_all[f"{l}_rmse"]) for l in default_layers) + ".")
+    elif chosen_all:
         L.append(f"- All three layers and Cycles' AO, SSDO: best within {args.budget_ms:.0f} ms SSAO "
                  f"{fmt(best_all['ao'])}, direct {fmt(best_all['direct'])}, indirect {fmt(best_all['indirect'])}, "
                  f"Cycles AO {fmt(best_all.get('fx_ao'))}; the cheapest SSDO setting within {tol} % of each is "
                  f"**{chosen_all['label']}** (`{settings_text(chosen_all)}`): {fmt(chosen_all['time_ms'], 1)} ms, RMSE "
                  f"{fmt(chosen_all['ao_rmse'])} / {fmt(chosen_all['direct_rmse'])} / "
                  f"{fmt(chosen_all['indirect_rmse'])} / {fmt(chosen_all.get('fx_ao_rmse'))}.")
-    for name, c in (("SSAO", chosen_ao_cpu), ("all layers and Cycles' AO, SSDO", chosen_all_cpu)):
+    all_name = "every layer with a reference, SSDO" if shot_mode else "all layers and Cycles' AO, SSDO"
+    for name, c in (("SSAO", chosen_ao_cpu), (all_name, chosen_all_cpu)):
         if c:
             L.append(f"- The same rule ({name}) on CPU time, {cpu_budget:.0f} core-ms per frame (other processes' "
                      f"load does not inflate it): **{c['family']} {c['label']}**, {fmt(c['cpu_ms'], 1)} core-ms, "
                      f"SSAO RMSE {fmt(c['ao_rmse'])}.")
     if default:
         L.append(f"- Current default (SSDO N64 M2 K4 blur): {fmt(default['time_ms'], 1)} ms, RMSE "
-                 f"{fmt(default['ao_rmse'])} / {fmt(default['direct_rmse'])} / {fmt(default['indirect_rmse'])}, "
-                 f"Cycles AO RMSE {fmt(default.get('fx_ao_rmse'))}.")
+                 f"{fmt(default['ao_rmse'])} / {fmt(default['direct_rmse'])} / {fmt(default['indirect_rmse'])}"
+                 + ("." if shot_mode else f", Cycles AO RMSE {fmt(default.get('fx_ao_rmse'))}."))
     cross = None
     if embree and front:
         # The cheapest Embree row that beats every screen-space setting's SSAO error.

@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # The accuracy-vs-time benchmark, end to end (docs/accuracy.md):
 #   bash tests/bench/accuracy/run.sh OUTDIR [sweep options...]
-# runs build/tests/bench/ssdo_accuracy_sweep (BUILD_DIR=... to use another build; build it
-# first with scripts/build.sh) into OUTDIR/sweep.csv, then plot_pareto.py into
-# OUTDIR/pareto.png, OUTDIR/table.md and OUTDIR/summary.json. The Embree references are
-# cached in OUTDIR/cache: a second run into the same OUTDIR skips them. Sweep options
-# (e.g. --grid quick, --runs 1) pass through; see `ssdo_accuracy_sweep --help`.
+# installs what it needs (scripts/setup.sh), builds (scripts/build.sh; with BUILD_DIR=...
+# that build is used as it is), runs build/tests/bench/ssdo_accuracy_sweep into
+# OUTDIR/sweep.csv, then plot_pareto.py into OUTDIR/pareto.png, OUTDIR/table.md and
+# OUTDIR/summary.json. The Embree references are cached in OUTDIR/cache: a second run into
+# the same OUTDIR skips them. Sweep options (e.g. --grid quick, --runs 1) pass through; see
+# `ssdo_accuracy_sweep --help`. On your own renderer's frame, against its AO pass:
+#   bash tests/bench/accuracy/run.sh OUTDIR --shot shot.exr --ref-ao AO --radius 0.5
 set -euo pipefail
 if [[ $# -lt 1 || $1 == -* ]]; then
     echo "usage: bash tests/bench/accuracy/run.sh OUTDIR [sweep options...]" >&2
@@ -15,13 +17,17 @@ out=$1
 shift
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../../.." && pwd)
+bash "$root/scripts/setup.sh"
+if [[ -z ${BUILD_DIR:-} ]]; then
+    bash "$root/scripts/build.sh" >/dev/null
+fi
 build=${BUILD_DIR:-$root/build}
 exe=$build/tests/bench/ssdo_accuracy_sweep
 if [[ ! -x $exe ]]; then
-    echo "run.sh: $exe not found: build first (bash scripts/build.sh, or BUILD_DIR=...)" >&2
+    echo "run.sh: $exe not found: build it (bash scripts/build.sh, or unset BUILD_DIR)" >&2
     exit 1
 fi
-# The plot needs matplotlib and numpy: Debian's python3 has them (apt-get install
+# The plot needs matplotlib and numpy: Debian's python3 has them (setup.sh installs
 # python3-matplotlib); a pyenv python3 first on PATH usually does not.
 python=${PYTHON:-/usr/bin/python3}
 "$python" -c 'import matplotlib, numpy' 2>/dev/null || {
