@@ -113,9 +113,16 @@ void TileSkip::init(const Frame& frame, const Settings& s, const Environment& en
 }
 
 // The statistics of one tile's foreground pixels against the plane of its first one.
-void TileSkip::gather(const Tile& t, TileStats& st) const
+void TileSkip::gather(const Tile& t, TileStats& out) const
 {
     const Frame& f = *f_;
+    // Accumulated in locals and stored once: through the reference, every update had to
+    // go to memory (the frame's valid flags are bytes, which may alias anything). The
+    // maxima of the squared distances have their roots taken at the end: sqrt is correctly
+    // rounded and monotonic, so sqrt(max a) is max sqrt(a) bit for bit (a NaN is passed
+    // over by std::max either way), without two roots per pixel.
+    TileStats st;
+    double en2 = 0, s2 = 0;
     for (int y = t.y0; y < t.y1; ++y)
         for (int x = t.x0; x < t.x1; ++x) {
             const size_t i = size_t(y) * size_t(f.width) + size_t(x);
@@ -127,6 +134,7 @@ void TileSkip::gather(const Tile& t, TileStats& st) const
                 const double l = std::sqrt(dot3(nn, nn));
                 if (!(l > 0) || !std::isfinite(l)) {
                     st.usable = false;
+                    out = st;
                     return;
                 }
                 for (int k = 0; k < 3; ++k)
@@ -134,14 +142,18 @@ void TileSkip::gather(const Tile& t, TileStats& st) const
                 st.c = dot3(p, st.n);
             }
             ++st.count;
-            st.en = std::max(st.en, dist3(nn, st.n));
+            const double dn[3] = {nn[0] - st.n[0], nn[1] - st.n[1], nn[2] - st.n[2]};
+            en2 = std::max(en2, dot3(dn, dn));
             st.ep = std::max(st.ep, std::fabs(dot3(p, st.n) - st.c));
-            st.smax = std::max(st.smax, std::sqrt(dot3(p, p)));
+            s2 = std::max(s2, dot3(p, p));
             for (int k = 0; k < 3; ++k)
                 st.lo[k] = std::min(st.lo[k], p[k]), st.hi[k] = std::max(st.hi[k], p[k]);
         }
+    st.en = std::sqrt(en2);
+    st.smax = std::sqrt(s2);
     if (!(std::isfinite(st.en) && std::isfinite(st.ep) && std::isfinite(st.smax)))
         st.usable = false;
+    out = st;
 }
 
 bool TileSkip::open(const Tile& t) const

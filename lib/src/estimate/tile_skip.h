@@ -56,7 +56,7 @@ private:
         double smax = 0;         // max |X|
         double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // bounding box of the positions
     };
-    void gather(const Tile& t, TileStats& st) const;
+    void gather(const Tile& t, TileStats& out) const;
 
     const Frame* f_ = nullptr;
     int tile_ = 32, tiles_x_ = 0, tiles_y_ = 0;
