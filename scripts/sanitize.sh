@@ -7,8 +7,8 @@
 # only re-check packaging (the consumer find_package test), depend on timing that a 3x
 # slowdown changes (the killed-run resume test), or are accuracy sweeps with many samples
 # over code the shorter tests already run under the sanitizers (the pillars peel
-# comparison, the built-in scenes against Embree, the many-samples corner), and the accuracy
-# benchmark's smoke run (its driver is a benchmark, not built here). Any sanitizer
+# comparison, the built-in scenes against Embree, the many-samples corner), and the benchmarks'
+# smoke runs (their drivers are benchmarks, not built here). Any sanitizer
 # report fails the test it happens in: UBSan halts on the first error, ASan always does.
 # Leaks: LeakSanitizer runs, with suppressions only for one-time static allocations inside
 # OIIO / OCIO / OpenEXR / TBB / Embree (tests/fuzz/lsan.supp) — never for ssdo's own code.
@@ -32,5 +32,5 @@ unset LD_PRELOAD
 
 skip='^(consumer_find_package|cli\.killed_run_resumes_with_skip_existing|Peel\.PillarsLayersAndMeshAgainstReference'
 skip+='|GroundTruth\.BuiltinScenesAgainstEmbreeReference|Estimate\.CornerMatchesClosedFormWithManySamples'
-skip+='|bench\.accuracy_sweep_smoke)$'  # the benchmark driver, not built here
+skip+='|bench\.accuracy_sweep_smoke|bench\.end_to_end_smoke)$'  # benchmark drivers, not built here
 ctest --test-dir "$B" --output-on-failure -j "$(nproc)" -E "$skip" --timeout 900 "$@"

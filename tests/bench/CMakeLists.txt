@@ -24,3 +24,8 @@ endif()
 if(SSDO_WITH_EMBREE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/accuracy/CMakeLists.txt)
   add_subdirectory(accuracy)
 endif()
+
+# The end-to-end benchmark's own command on small frames (its input and a two-part file);
+# never checks a time.
+add_test(NAME bench.end_to_end_smoke
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/end_to_end_smoke.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}/tests/data)

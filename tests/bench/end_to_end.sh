@@ -69,8 +69,10 @@ W=${SIZE%x*}; H=${SIZE#*x}
 say ""
 say "== input: $IN ($WHAT; ${W}x${H}, $NCH channels in all parts, $(du -k "$IN" | cut -f1) KiB)"
 "$SSDO" "$IN" --explain >"$OUT/explain.txt" 2>&1 || true
-# Every "part N: a, b, c" line under "channels read:".
-READ_LIST=$(awk '/channels read:/ {on = 1; next} on && /^ *part [0-9]+:/ {sub(/^ *part [0-9]+: */, ""); l = l (l ? ", " : "") $0; next}
+# Every "part N: a, b, c" (or, for a named part, 'part N ("name"): a, b, c') line under
+# "channels read:".
+READ_LIST=$(awk '/channels read:/ {on = 1; next}
+                 on && /^ *part [0-9]+( \("[^"]*"\))?:/ {sub(/^ *part [0-9]+( \("[^"]*"\))?: */, ""); l = l (l ? ", " : "") $0; next}
                  on {exit} END {print l}' "$OUT/explain.txt")
 [[ -n $READ_LIST ]] || { echo "end_to_end.sh: ssdo --explain did not list the channels read:" >&2; cat "$OUT/explain.txt" >&2; exit 1; }
 NREAD=$(echo "$READ_LIST" | tr ',' '\n' | grep -c .)
@@ -135,6 +137,12 @@ COMPUTE=$(ph compute.all wall_s)
 COMPUTE_CPU=$(ph compute.all cpu_s)
 NCORES=$(nproc)
 COMPUTE_IDLE=$(awk -v c="$COMPUTE_CPU" -v n="$NCORES" 'BEGIN {printf "%.3f", c / n}')
+# The 0.3 s target is for a 1920x1080 frame; another size is also read at 1080p's pixel
+# count (the cost is linear in pixels: ssdo_bench_scaling).
+COMPUTE_1080=""
+if [[ ${W}x${H} != 1920x1080 ]]; then
+    COMPUTE_1080=$(awk -v c="$COMPUTE_IDLE" -v w="$W" -v h="$H" 'BEGIN {printf "%.3f", c * 1920 * 1080 / (w * h)}')
+fi
 BYTES_READ=$((NREAD * 4 * W * H))
 BYTES_ALL=$((NCH * 4 * W * H))
 RSS=$(( $(med ssdo 3) * 1024 ))
@@ -149,7 +157,11 @@ MEM_OIIO=$(ratio "$RSS" "$OIIO_RSS")
 say ""
 say "== ratios (targets in brackets)"
 say "end to end, ssdo / oiiotool:        wall ${E2E}x, cpu ${E2E_CPU}x   [<= 1.5x wall: $(verdict "$E2E" 1.5)]"
-say "compute alone (all effects):        wall ${COMPUTE} s, cpu ${COMPUTE_CPU} s = ${COMPUTE_IDLE} s on $NCORES idle cores   [<= 0.3 s: $(verdict "$COMPUTE_IDLE" 0.3) (cpu / cores)]"
+if [[ -z $COMPUTE_1080 ]]; then
+    say "compute alone (all effects):        wall ${COMPUTE} s, cpu ${COMPUTE_CPU} s = ${COMPUTE_IDLE} s on $NCORES idle cores   [<= 0.3 s: $(verdict "$COMPUTE_IDLE" 0.3) (cpu / cores)]"
+else
+    say "compute alone (all effects):        wall ${COMPUTE} s, cpu ${COMPUTE_CPU} s = ${COMPUTE_IDLE} s on $NCORES idle cores; ${COMPUTE_1080} s scaled to 1920x1080 by pixels   [<= 0.3 s at 1920x1080: $(verdict "$COMPUTE_1080" 0.3) (scaled cpu / cores)]"
+fi
 say "direct over AO (cpu):               constant sky ${DIR_AO}x, env map ${DIR_AO_MAP}x   [<= 1.05x: $(verdict "$DIR_AO" 1.05) / $(verdict "$DIR_AO_MAP" 1.05)]"
 say "bounce over direct (cpu):           constant sky ${BOUNCE_DIR}x, env map ${BOUNCE_DIR_MAP}x   [<= 1.30x: $(verdict "$BOUNCE_DIR" 1.30) / $(verdict "$BOUNCE_DIR_MAP" 1.30)]"
 say "peak memory / bytes of channels read: ${MEM}x (peak RSS $((RSS / 1048576)) MiB − $((RSS0 / 1048576)) MiB of libraries = $(((RSS - RSS0) / 1048576)) MiB, against $NREAD channels × 4 B × ${W}x${H} = $((BYTES_READ / 1048576)) MiB; against all $NCH channels: ${MEM_ALL}x; peak RSS against oiiotool's: ${MEM_OIIO}x)   [<= 2x: $(verdict "$MEM" 2)]"
