@@ -315,42 +315,22 @@ def main():
             s += f" {fmt(a.get('fx_ao_rmse'))} | {fmt(a.get('fx_direct_rmse'))} | {fmt(a.get('fx_indirect_rmse'))} |"
         return s
 
-    L.append("#### The Pareto front of the screen-space estimators ("
-             + ("your shot" if shot_mode else "built-in scenes") + ": SSAO RMSE against time)")
-    L.append("")
-    L.append(hdr)
-    L.append(sep)
-    for a in front_screen:
-        L.append(line(a))
-    L.append("")
-    L.append("#### The Pareto front of all methods (with the depth peel and Embree, which need more than the AOVs)")
-    L.append("")
-    L.append(hdr)
-    L.append(sep)
-    for a in front:
-        L.append(line(a))
-    L.append("")
-    L.append(f"#### Best SSAO of each family within {args.budget_ms:.0f} ms, and the current default")
-    L.append("")
-    L.append(hdr)
-    L.append(sep)
+    def section(title, rows):
+        L.extend([f"#### {title}", "", hdr, sep] + [line(a) for a in rows] + [""])
+
+    section("The Pareto front of the screen-space estimators ("
+            + ("your shot" if shot_mode else "built-in scenes") + ": SSAO RMSE against time)", front_screen)
+    section("The Pareto front of all methods (with the depth peel and Embree, which need more than the AOVs)", front)
+    best = []
     for fam in STYLE:
         pts = [a for a in scene_pts if a["family"] == fam and a["time_ms"] <= args.budget_ms]
         if pts:
-            L.append(line(min(pts, key=lambda a: a["ao_rmse"])))
+            best.append(min(pts, key=lambda a: a["ao_rmse"]))
     if default:
-        d = dict(default)
-        d["family"] = "SSDO (default)"
-        L.append(line(d))
-    L.append("")
+        best.append(dict(default, family="SSDO (default)"))
+    section(f"Best SSAO of each family within {args.budget_ms:.0f} ms, and the current default", best)
     if embree:
-        L.append("#### Embree brute-force ray tracing against the 1024-spp reference")
-        L.append("")
-        L.append(hdr)
-        L.append(sep)
-        for a in embree:
-            L.append(line(a))
-        L.append("")
+        section("Embree brute-force ray tracing against the 1024-spp reference", embree)
     L.append("#### The default by the rule")
     L.append("")
     tol = int(round(args.tolerance * 100))
