@@ -477,6 +477,8 @@ bool read_reference(const std::string& path, const std::string& name, int channe
     const char* grey[3] = {"Y", "R", "V"};
     for (int part = 0; in->seek_subimage(part, 0); ++part) {
         const OIIO::ImageSpec spec = in->spec();
+        if (spec.deep)
+            continue;  // a pass is flat (deep samples are occluders, not a reference)
         const std::string part_name = spec.get_string_attribute("name");
         // The channel indices of this part, if it holds the pass.
         std::vector<int> idx;
@@ -607,7 +609,7 @@ int main(int argc, char** argv)
         }
     }
     if (!o.shot.empty()) {
-        // Your shot alone: the built-in scenes and the fixture only with --scene.
+        // Your shot alone: no built-in scene, no fixture.
         if (o.ref_ao.empty() || !(o.radius > 0)) {
             std::cerr << "accuracy_sweep: --shot needs --ref-ao LAYER (the renderer's AO pass) and --radius R "
                          "(its AO distance, scene units)\n";
