@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// ssdo_bench_file IN.exr [--runs N] [--env MAP.exr [--env-up y|z]] [--threads N]
+// ssdo_bench_file IN.exr [--runs N] [--env MAP.exr [--env-up y|z]] [--threads N] [--interleave M]
 //
 // The phases of `ssdo IN.exr -o OUT.exr` on one real file, timed apart: read_frame(),
 // compute() for AO alone, AO + direct and all three effects (constant environment, and
@@ -73,7 +73,7 @@ void print(const char* key, const Timing& t)
 int usage()
 {
     std::fprintf(stderr, "usage: ssdo_bench_file IN.exr [--runs N] [--env MAP.exr [--env-up y|z]] [--threads N] "
-                         "[--out DIR]\n");
+                         "[--interleave M] [--out DIR]\n");
     return 2;
 }
 
@@ -83,6 +83,7 @@ int main(int argc, char** argv)
 {
     std::string in, env_path, out_dir = "/tmp";
     int runs = 3, threads = 0;
+    int interleave = ssdo::Settings{}.interleave;  // --interleave: the speed knob (README), else the default
     ssdo::Environment::Up up = ssdo::Environment::Up::Y;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
@@ -95,6 +96,8 @@ int main(int argc, char** argv)
             up = next() == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y;
         else if (a == "--threads")
             threads = std::atoi(next().c_str());
+        else if (a == "--interleave")
+            interleave = std::atoi(next().c_str());
         else if (a == "--out")
             out_dir = next();
         else if (!a.empty() && a[0] == '-')
@@ -104,6 +107,14 @@ int main(int argc, char** argv)
     }
     if (in.empty())
         return usage();
+    {
+        ssdo::Settings s;
+        s.interleave = interleave;
+        if (ssdo::Status st = s.validate(); !st) {
+            std::fprintf(stderr, "ssdo_bench_file: %s\n", st.message().c_str());
+            return 2;
+        }
+    }
 
     ssdo::Frame frame;
     print("read_frame", measure(runs, [&] { return bool(ssdo::read_frame(frame, in)); }));
@@ -121,6 +132,7 @@ int main(int argc, char** argv)
     auto run = [&](const char* key, unsigned effects, const ssdo::Environment& env) {
         ssdo::Settings s;  // the defaults, as `ssdo IN -o OUT`
         s.effects = effects;
+        s.interleave = interleave;
         ssdo::Counters cnt;
         print(key, measure(runs, [&] { return bool(ssdo::compute(result, frame, env, s, threads, &cnt)); }));
         std::printf("%-28s samples %llu depth_tests %llu env_lookups %llu\n", (std::string(key) + ".counts").c_str(),
