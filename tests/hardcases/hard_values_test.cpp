@@ -171,8 +171,8 @@ std::vector<Injection> all_injections()
 }
 
 INSTANTIATE_TEST_SUITE_P(Roles, InjectedValue, ::testing::ValuesIn(all_injections()),
-                         [](const ::testing::TestParamInfo<Injection>& info) {
-                             return std::string(role_label(info.param.role)) + "_" + value_label(info.param.value);
+                         [](const ::testing::TestParamInfo<Injection>& p) {
+                             return std::string(role_label(p.param.role)) + "_" + value_label(p.param.value);
                          });
 
 // ---- sky --------------------------------------------------------------------------------
@@ -248,7 +248,7 @@ INSTANTIATE_TEST_SUITE_P(Values, SkyWritten,
                                            SkyCase{"1e12_normal_up", 1e12f, true},
                                            SkyCase{"inf_normal_up", std::numeric_limits<float>::infinity(), true},
                                            SkyCase{"nan_normal_up", std::numeric_limits<float>::quiet_NaN(), true}),
-                         [](const ::testing::TestParamInfo<SkyCase>& info) { return std::string(info.param.name); });
+                         [](const ::testing::TestParamInfo<SkyCase>& p) { return std::string(p.param.name); });
 
 // ---- normals ----------------------------------------------------------------------------
 
@@ -268,9 +268,11 @@ TEST(HardNormals, ZeroNormalsAreBackground)
     ASSERT_EQ(hard::write_exr(dir.file("z.exr"), a), "");
     hard::Run r = hard::run_file(dir.file("z.exr"), hard::constant_env());
     ASSERT_TRUE(r.status) << r.status.message();
-    for (size_t i = 0; i < a.pixels(); ++i)
-        if (a.hit[i] && a.albedo[3 * i] > 0.7f)
+    for (size_t i = 0; i < a.pixels(); ++i) {
+        if (a.hit[i] && a.albedo[3 * i] > 0.7f) {
             ASSERT_EQ(r.frame.valid[i], 0) << i;
+        }
+    }
 }
 
 // Normals of any length (1e-3 .. 1e4) are normalised: the result matches the unit-normal

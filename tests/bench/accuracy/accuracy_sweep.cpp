@@ -103,6 +103,10 @@ inline void* heap_alloc(std::size_t n, std::size_t align)
         heap_add(p);
     return p;
 }
+// GCC 12 sees the inlined replacement operator delete free() what operator new returned
+// and warns of a mismatch; here both are ours, malloc-based by construction.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 inline void heap_free(void* p)
 {
     if (p) {
@@ -110,6 +114,7 @@ inline void heap_free(void* p)
         std::free(p);
     }
 }
+#pragma GCC diagnostic pop
 }  // namespace
 
 void* operator new(std::size_t n)
