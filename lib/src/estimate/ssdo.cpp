@@ -991,6 +991,21 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
         // direction the first occluded step is the lowest row with its bit set.
         const int nd = c.j1 - c.j0;
         std::uint64_t open = low_bits(nd);  // the directions no step has occluded yet
+        if (!cx.want_bent && !cx.want_indirect) {
+            // No sender is read (shade_chunk takes c.open alone): count the tests row by
+            // row, without a data-dependent loop over the directions a row occludes.
+            for (int k = 0; k < K && open; ++k) {
+                const std::uint64_t first = (c.occluded >> (k * nd)) & open;
+                open &= ~first;
+                ps.tests += std::uint64_t(k + 1) * std::uint64_t(__builtin_popcountll(first));
+            }
+            ps.tests += std::uint64_t(K) * std::uint64_t(__builtin_popcountll(open));
+            c.open = open;
+#if SSDO_AVX2
+            tap_occluded_directions_avx2(cx, ps, c);
+#endif
+            return;
+        }
         for (int d = 0; d < nd; ++d)
             c.sender[d] = -1;
         for (int k = 0; k < K && open; ++k) {
