@@ -991,26 +991,20 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
         // direction the first occluded step is the lowest row with its bit set.
         const int nd = c.j1 - c.j0;
         std::uint64_t open = low_bits(nd);  // the directions no step has occluded yet
-        if (!cx.want_bent && !cx.want_indirect) {
-            // No sender is read (shade_chunk takes c.open alone): count the tests row by
-            // row, without a data-dependent loop over the directions a row occludes.
-            for (int k = 0; k < K && open; ++k) {
-                const std::uint64_t first = (c.occluded >> (k * nd)) & open;
-                open &= ~first;
-                ps.tests += std::uint64_t(k + 1) * std::uint64_t(__builtin_popcountll(first));
-            }
-            ps.tests += std::uint64_t(K) * std::uint64_t(__builtin_popcountll(open));
-            c.open = open;
-#if SSDO_AVX2
-            tap_occluded_directions_avx2(cx, ps, c);
-#endif
-            return;
-        }
-        for (int d = 0; d < nd; ++d)
-            c.sender[d] = -1;
+        // Without the bounce and bent normals no sender is read (shade_chunk takes c.open
+        // alone): the tests are counted row by row, without a data-dependent loop over the
+        // directions a row occludes.
+        const bool want_senders = cx.want_bent || cx.want_indirect;
+        if (want_senders)
+            for (int d = 0; d < nd; ++d)
+                c.sender[d] = -1;
         for (int k = 0; k < K && open; ++k) {
             std::uint64_t first = (c.occluded >> (k * nd)) & open;
             open &= ~first;
+            if (!want_senders) {
+                ps.tests += std::uint64_t(k + 1) * std::uint64_t(__builtin_popcountll(first));
+                continue;
+            }
             for (; first; first &= first - 1) {
                 const int d = __builtin_ctzll(first);
                 ps.tests += std::uint64_t(k + 1);  // as below: up to the first hit
