@@ -972,6 +972,10 @@ SSDO_TARGET_AVX2 void tap_occluded_directions_avx2(const Context& cx, const Pixe
 }
 #endif
 
+// Whether stage 3 reads each direction's sender (shade_sample: the bounce, and bent
+// normals, which take a direction's outcome from it); without them it takes c.open alone.
+inline bool reads_senders(const Context& cx) { return cx.want_bent || cx.want_indirect; }
+
 // Stage 2: the depth tests; per direction, the first occluded point names the sender,
 // whose data the bounce will read (prefetched), and the open ones' environment look-ups.
 template <bool Ortho, bool Wide>
@@ -991,10 +995,9 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
         // direction the first occluded step is the lowest row with its bit set.
         const int nd = c.j1 - c.j0;
         std::uint64_t open = low_bits(nd);  // the directions no step has occluded yet
-        // Without the bounce and bent normals no sender is read (shade_chunk takes c.open
-        // alone): the tests are counted row by row, without a data-dependent loop over the
-        // directions a row occludes.
-        const bool want_senders = cx.want_bent || cx.want_indirect;
+        // When no sender is read, the tests are counted row by row, without a
+        // data-dependent loop over the directions a row occludes.
+        const bool want_senders = reads_senders(cx);
         if (want_senders)
             for (int d = 0; d < nd; ++d)
                 c.sender[d] = -1;
@@ -1044,7 +1047,7 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
 // Stage 3: what each direction found, added in direction order.
 void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
 {
-    if (!cx.want_bent && !cx.want_indirect) {
+    if (!reads_senders(cx)) {
         // AO, and the direct light of a map: shade_sample() would only count the open
         // directions and add the occluded ones' look-ups, in direction order — as here,
         // without a branch on each direction's outcome.
