@@ -107,13 +107,11 @@ int main(int argc, char** argv)
     }
     if (in.empty())
         return usage();
-    {
-        ssdo::Settings s;
-        s.interleave = interleave;
-        if (ssdo::Status st = s.validate(); !st) {
-            std::fprintf(stderr, "ssdo_bench_file: %s\n", st.message().c_str());
-            return 2;
-        }
+    ssdo::Settings base;  // the defaults, as `ssdo IN -o OUT`, at --interleave
+    base.interleave = interleave;
+    if (ssdo::Status st = base.validate(); !st) {
+        std::fprintf(stderr, "ssdo_bench_file: %s\n", st.message().c_str());
+        return 2;
     }
 
     ssdo::Frame frame;
@@ -130,9 +128,8 @@ int main(int argc, char** argv)
     }
     ssdo::Result result;
     auto run = [&](const char* key, unsigned effects, const ssdo::Environment& env) {
-        ssdo::Settings s;  // the defaults, as `ssdo IN -o OUT`
+        ssdo::Settings s = base;
         s.effects = effects;
-        s.interleave = interleave;
         ssdo::Counters cnt;
         print(key, measure(runs, [&] { return bool(ssdo::compute(result, frame, env, s, threads, &cnt)); }));
         std::printf("%-28s samples %llu depth_tests %llu env_lookups %llu\n", (std::string(key) + ".counts").c_str(),

@@ -71,8 +71,9 @@ say "== input: $IN ($WHAT; ${W}x${H}, $NCH channels in all parts, $(du -k "$IN" 
 "$SSDO" "$IN" --explain >"$OUT/explain.txt" 2>&1 || true
 # Every "part N: a, b, c" (or, for a named part, 'part N ("name"): a, b, c') line under
 # "channels read:".
-READ_LIST=$(awk '/channels read:/ {on = 1; next}
-                 on && /^ *part [0-9]+( \("[^"]*"\))?:/ {sub(/^ *part [0-9]+( \("[^"]*"\))?: */, ""); l = l (l ? ", " : "") $0; next}
+READ_LIST=$(awk 'BEGIN {part = "^ *part [0-9]+( [(]\"[^\"]*\"[)])?: *"}
+                 /channels read:/ {on = 1; next}
+                 on && $0 ~ part {sub(part, ""); l = l (l ? ", " : "") $0; next}
                  on {exit} END {print l}' "$OUT/explain.txt")
 [[ -n $READ_LIST ]] || { echo "end_to_end.sh: ssdo --explain did not list the channels read:" >&2; cat "$OUT/explain.txt" >&2; exit 1; }
 NREAD=$(echo "$READ_LIST" | tr ',' '\n' | grep -c .)

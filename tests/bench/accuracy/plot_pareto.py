@@ -247,25 +247,21 @@ def main():
     ax.legend(fontsize=7.5, loc="upper right", framealpha=0.9)
 
     ax = axes[1]
-    if shot_mode:
-        # The same frame's structure: SSAO 1 - SSIM against time.
-        fx_pts = [dict(a, fx_time_ms=a["time_ms"], fx_ao_rmse=a["ao_dssim"]) for a in scene_pts
-                  if not math.isnan(a.get("ao_dssim", math.nan))]
-    else:
-        fx_pts = [a for a in agg if "fx_time_ms" in a and not math.isnan(a.get("fx_ao_rmse", math.nan))]
+    # The fixture's SSAO against Cycles' AO pass; for a shot, the same frame's structure
+    # (SSAO 1 - SSIM) against time.
+    px, py = ("time_ms", "ao_dssim") if shot_mode else ("fx_time_ms", "fx_ao_rmse")
+    fx_pts = [a for a in agg if px in a and not math.isnan(a.get(py, math.nan))]
     for fam, st in STYLE.items():
         pts = [a for a in fx_pts if a["family"] == fam]
         if pts:
-            ax.scatter([p["fx_time_ms"] for p in pts], [p["fx_ao_rmse"] for p in pts], marker=st["marker"],
+            ax.scatter([p[px] for p in pts], [p[py] for p in pts], marker=st["marker"],
                        color=st["color"], s=28, alpha=0.85, label=st["label"], edgecolors="none")
-    fx_front = pareto([dict(p, x=p["fx_time_ms"], y=p["fx_ao_rmse"]) for p in fx_pts], "x", "y")
+    fx_front = pareto([dict(p, x=p[px], y=p[py]) for p in fx_pts], "x", "y")
     ax.step([p["x"] for p in fx_front], [p["y"] for p in fx_front], where="post", color="black", lw=1.2, ls="--",
             label="Pareto front")
     for c, col in ((default, "black"), (chosen_ao, "red")):
-        if c and shot_mode:
-            ax.scatter([c["time_ms"]], [c["ao_dssim"]], s=260, facecolors="none", edgecolors=col, lw=1.8)
-        elif c and "fx_time_ms" in c:
-            ax.scatter([c["fx_time_ms"]], [c["fx_ao_rmse"]], s=260, facecolors="none", edgecolors=col, lw=1.8)
+        if c and px in c:
+            ax.scatter([c[px]], [c[py]], s=260, facecolors="none", edgecolors=col, lw=1.8)
     ax.set_xscale("log")
     ax.set_yscale("log")
     if shot_mode:
