@@ -7,6 +7,7 @@
 #include <ssdo/frame.h>
 
 #include "core/clamp.h"
+#include "core/parallel.h"
 
 #include <vector>
 
@@ -14,28 +15,31 @@ namespace ssdo::detail {
 
 /// Albedo × (direct + indirect) per foreground pixel, plus `frame.direct` when
 /// `include_direct` (and the frame has it); an empty light layer counts as zero. Empty
-/// when the frame has no albedo.
+/// when the frame has no albedo. Rows on up to `nthreads` threads (0 = all cores): pixel
+/// by pixel, the same bits for any count.
 inline std::vector<float> compose_beauty(const Frame& frame, const std::vector<float>& direct,
-                                         const std::vector<float>& indirect, bool include_direct)
+                                         const std::vector<float>& indirect, bool include_direct, int nthreads = 1)
 {
     std::vector<float> beauty;
     if (frame.albedo.empty())
         return beauty;
-    const size_t n = frame.pixels();
-    beauty.assign(3 * n, 0.0f);
+    beauty.assign(3 * frame.pixels(), 0.0f);
     const bool add_direct = include_direct && !frame.direct.empty();
-    for (size_t i = 0; i < n; ++i) {
-        if (!frame.valid[i])
-            continue;
-        for (size_t c = 0; c < 3; ++c) {
-            const size_t k = 3 * i + c;
-            const float light = (direct.empty() ? 0.0f : direct[k]) + (indirect.empty() ? 0.0f : indirect[k]);
-            float v = frame.albedo[k] * light;
-            if (add_direct)
-                v += frame.direct[k];
-            beauty[k] = clamp_finite(v, 0.0f, kMaxLight);
+    const size_t W = size_t(frame.width);
+    parallel_for(frame.height, nthreads, [&](int y0, int y1) {
+        for (size_t i = size_t(y0) * W; i < size_t(y1) * W; ++i) {
+            if (!frame.valid[i])
+                continue;
+            for (size_t c = 0; c < 3; ++c) {
+                const size_t k = 3 * i + c;
+                const float light = (direct.empty() ? 0.0f : direct[k]) + (indirect.empty() ? 0.0f : indirect[k]);
+                float v = frame.albedo[k] * light;
+                if (add_direct)
+                    v += frame.direct[k];
+                beauty[k] = clamp_finite(v, 0.0f, kMaxLight);
+            }
         }
-    }
+    });
     return beauty;
 }
 

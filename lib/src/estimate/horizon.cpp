@@ -504,7 +504,7 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
     r.width = W;
     r.height = H;
     if (want_direct)  // no bounce: albedo × direct
-        r.beauty = detail::compose_beauty(frame, direct, {}, s.beauty_include_direct);
+        r.beauty = detail::compose_beauty(frame, direct, {}, s.beauty_include_direct, nthreads);
     if (want_ao)
         r.ao = std::move(ao);
     r.direct = std::move(direct);

@@ -1323,40 +1323,48 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     }
 
     // A constant environment's direct light is AO · L (the blur is linear, so blurring
-    // AO · L is AO's blur times L): made from the blurred AO, one blur fewer.
-    if (cx.want_direct && cx.env_constant) {
+    // AO · L is AO's blur times L): made from the blurred AO (in the compose loop below,
+    // before AO's clamp), one blur fewer.
+    if (cx.want_direct && cx.env_constant)
         direct.assign(3 * n, 0.0f);
-        for (size_t i = 0; i < n; ++i)
-            if (frame.valid[i])
-                for (int c = 0; c < 3; ++c)
-                    direct[3 * i + size_t(c)] = ao[i] * cx.env_mean[c];
-    }
 
     // Compose: clamp to the layers' ranges (finite, AO in [0,1], light ≥ 0), bent
-    // normals renormalised after the blur, beauty from albedo.
-    for (size_t i = 0; i < n; ++i) {
-        float a = clamp_finite(ao[i], 0.0f, 1.0f);
-        if (s.multibounce && !frame.albedo.empty() && frame.valid[i]) {
-            float rho = (frame.albedo[3 * i] + frame.albedo[3 * i + 1] + frame.albedo[3 * i + 2]) / 3.0f;
-            a = multibounce_ao(a, rho);
+    // normals renormalised after the blur, beauty from albedo. Pixel by pixel, so rows
+    // in parallel give the same bits.
+    const bool multibounce = s.multibounce && !frame.albedo.empty();
+    parallel_for(H, nthreads, [&](int y0, int y1) {
+        const size_t i0 = size_t(y0) * size_t(W), i1 = size_t(y1) * size_t(W);
+        if (cx.want_direct && cx.env_constant)
+            for (size_t i = i0; i < i1; ++i)
+                if (frame.valid[i])
+                    for (int c = 0; c < 3; ++c)
+                        direct[3 * i + size_t(c)] = ao[i] * cx.env_mean[c];
+        for (size_t i = i0; i < i1; ++i) {
+            float a = clamp_finite(ao[i], 0.0f, 1.0f);
+            if (multibounce && frame.valid[i]) {
+                float rho = (frame.albedo[3 * i] + frame.albedo[3 * i + 1] + frame.albedo[3 * i + 2]) / 3.0f;
+                a = multibounce_ao(a, rho);
+            }
+            ao[i] = a;
         }
-        ao[i] = a;
-    }
-    for (auto* buf : {&direct, &indirect})
-        for (float& v : *buf)
-            v = clamp_finite(v, 0.0f, kMaxLight);
-    for (size_t i = 0; i < bent.size() / 3; ++i) {
-        glm::vec3 b(bent[3 * i], bent[3 * i + 1], bent[3 * i + 2]);
-        float l = glm::length(b);
-        b = (std::isfinite(l) && l > 1e-12f) ? b / l : glm::vec3(0.0f);
-        bent[3 * i] = b.x, bent[3 * i + 1] = b.y, bent[3 * i + 2] = b.z;
-    }
+        for (auto* buf : {&direct, &indirect})
+            if (!buf->empty())
+                for (size_t k = 3 * i0; k < 3 * i1; ++k)
+                    (*buf)[k] = clamp_finite((*buf)[k], 0.0f, kMaxLight);
+        if (!bent.empty())
+            for (size_t i = i0; i < i1; ++i) {
+                glm::vec3 b(bent[3 * i], bent[3 * i + 1], bent[3 * i + 2]);
+                float l = glm::length(b);
+                b = (std::isfinite(l) && l > 1e-12f) ? b / l : glm::vec3(0.0f);
+                bent[3 * i] = b.x, bent[3 * i + 1] = b.y, bent[3 * i + 2] = b.z;
+            }
+    });
 
     Result r;
     r.width = W;
     r.height = H;
     if (cx.want_direct || cx.want_indirect)
-        r.beauty = detail::compose_beauty(frame, direct, indirect, s.beauty_include_direct);
+        r.beauty = detail::compose_beauty(frame, direct, indirect, s.beauty_include_direct, nthreads);
     if (cx.want_ao)
         r.ao = std::move(ao);
     r.direct = std::move(direct);
