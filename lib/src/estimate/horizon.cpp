@@ -434,7 +434,7 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
     const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
     std::vector<Counters> tile_counts(size_t(tiles_x) * size_t(tiles_y));
     parallel_for_tiles(W, H, tile, nthreads, [&](const Tile& t) {
-        Counters& cnt = tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)];
+        Counters cnt;  // on the stack, stored once (as in ssdo.cpp: no false sharing)
         for (int y = t.y0; y < t.y1; ++y)
             for (int x = t.x0; x < t.x1; ++x) {
                 size_t i = size_t(y) * size_t(W) + size_t(x);
@@ -451,6 +451,7 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
                     for (int c = 0; c < 3; ++c)
                         bent[3 * i + size_t(c)] = o.bent[c];
             }
+        tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)] = cnt;
     });
 
     if (s.blur && (cx.M > 1 || s.blur_radius > 0)) {

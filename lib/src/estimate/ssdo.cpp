@@ -1283,7 +1283,12 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     detail::TileSkip skip;
     skip.init(frame, s, env, cx.want_direct, cx.rays != nullptr, tile, nthreads);
     parallel_for_tiles(W, H, tile, nthreads, [&](const Tile& t) {
-        Counters& cnt = tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)];
+        // Counted on the stack, stored once: the tiles' counters share cache lines (64
+        // bytes each, at the vector's alignment), and the other thread's tile is often the
+        // neighbour, so counting in place — five updates a pixel — made those lines
+        // ping-pong between the cores (the estimate 20 % slower, depending on the heap
+        // address the vector got).
+        Counters cnt;
         const Outputs out{ao.data(), cx.want_direct && !cx.env_constant ? direct.data() : nullptr,
                           cx.want_indirect ? indirect.data() : nullptr, cx.want_bent ? bent.data() : nullptr};
         if (skip.open(t)) {
@@ -1291,22 +1296,21 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                 shade_open_tile(cx, t, out, cnt);
             else
                 skip.fill(t, ao, direct, cnt);
-            return;
-        }
-        if (!cx.rays) {
+        } else if (!cx.rays) {
             if (cx.ortho)
                 estimate_tile_any<true>(cx, t, out, cnt);
             else
                 estimate_tile_any<false>(cx, t, out, cnt);
-            return;
+        } else {
+            // Embree traversal slows down by orders of magnitude on denormals, and workers do
+            // not inherit the caller's FP mode; the plain path keeps its mode (and bits).
+            detail::DenormalsGuard guard;
+            for (int y = t.y0; y < t.y1; ++y)
+                for (int x = t.x0; x < t.x1; ++x)
+                    if (frame.valid[size_t(y) * size_t(W) + size_t(x)])  // background: AO 1, never estimated
+                        estimate_pixel_rays(cx, x, y, out, cnt);
         }
-        // Embree traversal slows down by orders of magnitude on denormals, and workers do
-        // not inherit the caller's FP mode; the plain path keeps its mode (and bits).
-        detail::DenormalsGuard guard;
-        for (int y = t.y0; y < t.y1; ++y)
-            for (int x = t.x0; x < t.x1; ++x)
-                if (frame.valid[size_t(y) * size_t(W) + size_t(x)])  // background: AO 1, never estimated
-                    estimate_pixel_rays(cx, x, y, out, cnt);
+        tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)] = cnt;
     });
     texels.release();  // not needed past the estimate: lower peak memory
     senders.release();
