@@ -385,12 +385,54 @@ inline void add_light(const Context& cx, PixelState& ps, const detail::EnvTable:
     ps.occ_light += glm::vec3(L[0], L[1], L[2]);
 }
 
+// Eq. (2) for one occluded direction: what its sender (the occluder's pixel; its hit
+// point instead with ray-cast visibility) adds to the bounce.
+inline void add_bounce(const Context& cx, PixelState& ps, size_t sender, const glm::vec3& hit)
+{
+    // The occluder's pixel is a small area light of area A_s with that pixel's direct
+    // radiance. Back-facing senders (cos θ_s ≤ 0) and senders below the receiver's
+    // horizon (cos θ_r ≤ 0) give nothing.
+    const Frame& f = cx.frame;
+    const size_t j = sender;
+    glm::vec3 S, NS, Ls;
+    if (cx.senders) {  // the same floats, packed (a sender is a valid pixel)
+        const DepthTexel& st = cx.texels[j];
+        const SenderTexel& se = cx.senders[j];
+        S = glm::vec3(se.sx, se.sy, st.sz), NS = glm::vec3(st.nx, st.ny, st.nz), Ls = glm::vec3(se.r, se.g, se.b);
+    } else {
+        S = cx.rays ? hit : glm::vec3(f.position[3 * j], f.position[3 * j + 1], f.position[3 * j + 2]);
+        NS = glm::vec3(f.normal[3 * j], f.normal[3 * j + 1], f.normal[3 * j + 2]);
+        Ls = glm::vec3(f.direct[3 * j], f.direct[3 * j + 1], f.direct[3 * j + 2]);
+    }
+    glm::vec3 v = S - ps.P;
+    float d2 = glm::dot(v, v);
+    float d = std::sqrt(d2);
+    if (d > 0) {
+        float cos_r = glm::dot(ps.N, v) / d;
+        float cos_s = -glm::dot(NS, v) / d;
+        if (cos_r > 0 && cos_s > 0) {
+            float g;
+            if (cx.sender_area <= 0) {
+                // Auto: A_s,i = π d² / (N cos θ_s cos θ_r) cancels the geometry
+                // term, leaving π/N per sample (the 1/N is applied below).
+                g = kPi;
+            } else {
+                // Constant A_s. The d → 0 rule: A_s cos θ_s cos θ_r / d² becomes
+                // A_s cos θ_s cos θ_r / (d² + A_s/π), the on-axis form factor of a
+                // disk of area A_s (F = r²/(d² + r²)): exact far away, bounded by π
+                // (a hemisphere of sender radiance) as d → 0, continuous in d.
+                g = cx.spp * cx.sender_area * cos_r * cos_s / (d2 + cx.sender_area / kPi);
+            }
+            ps.ind_sum += g * Ls;
+        }
+    }
+}
+
 // Adds what one direction found: l its local direction, w the same in camera space, tap
 // (occluded directions under a map; else null) where its environment look-up reads.
 inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, const glm::vec3& w, bool occluded,
                          size_t sender, const glm::vec3& hit, const detail::EnvTable::Tap* tap)
 {
-    const Frame& f = cx.frame;
     if (!occluded) {
         ++ps.open;
         if (cx.want_bent)
@@ -399,44 +441,8 @@ inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, 
     }
     if (cx.want_direct && !cx.env_constant)
         add_light(cx, ps, tap ? *tap : env_tap(cx, ps, l));
-    if (cx.want_indirect && sender != detail::kHiddenSender) {
-        // Eq. (2): the occluder's pixel is a small area light of area A_s with that
-        // pixel's direct radiance. Back-facing senders (cos θ_s ≤ 0) and senders
-        // below the receiver's horizon (cos θ_r ≤ 0) give nothing.
-        const size_t j = sender;
-        glm::vec3 S, NS, Ls;
-        if (cx.senders) {  // the same floats, packed (a sender is a valid pixel)
-            const DepthTexel& st = cx.texels[j];
-            const SenderTexel& se = cx.senders[j];
-            S = glm::vec3(se.sx, se.sy, st.sz), NS = glm::vec3(st.nx, st.ny, st.nz), Ls = glm::vec3(se.r, se.g, se.b);
-        } else {
-            S = cx.rays ? hit : glm::vec3(f.position[3 * j], f.position[3 * j + 1], f.position[3 * j + 2]);
-            NS = glm::vec3(f.normal[3 * j], f.normal[3 * j + 1], f.normal[3 * j + 2]);
-            Ls = glm::vec3(f.direct[3 * j], f.direct[3 * j + 1], f.direct[3 * j + 2]);
-        }
-        glm::vec3 v = S - ps.P;
-        float d2 = glm::dot(v, v);
-        float d = std::sqrt(d2);
-        if (d > 0) {
-            float cos_r = glm::dot(ps.N, v) / d;
-            float cos_s = -glm::dot(NS, v) / d;
-            if (cos_r > 0 && cos_s > 0) {
-                float g;
-                if (cx.sender_area <= 0) {
-                    // Auto: A_s,i = π d² / (N cos θ_s cos θ_r) cancels the geometry
-                    // term, leaving π/N per sample (the 1/N is applied below).
-                    g = kPi;
-                } else {
-                    // Constant A_s. The d → 0 rule: A_s cos θ_s cos θ_r / d² becomes
-                    // A_s cos θ_s cos θ_r / (d² + A_s/π), the on-axis form factor of a
-                    // disk of area A_s (F = r²/(d² + r²)): exact far away, bounded by π
-                    // (a hemisphere of sender radiance) as d → 0, continuous in d.
-                    g = cx.spp * cx.sender_area * cos_r * cos_s / (d2 + cx.sender_area / kPi);
-                }
-                ps.ind_sum += g * Ls;
-            }
-        }
-    }
+    if (cx.want_indirect && sender != detail::kHiddenSender)
+        add_bounce(cx, ps, sender, hit);
 }
 
 // Writes a finished pixel's estimates and counts.
@@ -1058,6 +1064,19 @@ void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
         return;
     }
     const glm::vec3 no_hit(0.0f);
+    if (!cx.want_bent) {
+        // The bounce without bent normals: likewise only the occluded directions are
+        // visited, in direction order (their look-ups and their bounce have sums of
+        // their own).
+        ps.open += __builtin_popcountll(c.open);
+        for (std::uint64_t m = occluded_directions(c); m; m &= m - 1) {
+            const int d = __builtin_ctzll(m);
+            if (cx.want_direct && !cx.env_constant)
+                add_light(cx, ps, c.tap[d]);
+            add_bounce(cx, ps, size_t(c.sender[d]), no_hit);
+        }
+        return;
+    }
     for (int j = c.j0; j < c.j1; ++j) {
         const std::int64_t s = c.sender[j - c.j0];
         const int d = j - c.j0;
