@@ -2,11 +2,12 @@
 // ssdo_bench_scaling [--scene NAME] [--runs N] [--threads N]
 //
 // Is compute()'s cost linear in pixels × samples? The same built-in scene rendered at
-// 480×270, 960×540 and 1920×1080 (×4 pixels a step), each at 16, 64 and 256 samples per
-// block (×4 samples a step; interleave 2, so 4, 16 and 64 directions per pixel), all
-// effects, constant environment. Per row: process CPU time (median of --runs), samples
-// taken (Counters: foreground pixels × directions, from the estimator itself), and CPU
-// nanoseconds per sample with its ratio to the default row (1920×1080, 64). Linear cost
+// 480×270, 960×540 and 1920×1080 (×4 pixels a step), each at 32, 128 and 512 samples per
+// block (×4 samples a step; the default interleave 4, so 2, 8 and 32 directions per
+// pixel), all effects, constant environment. Per row: process CPU time (median of
+// --runs), samples taken (Counters: foreground pixels × directions, from the estimator
+// itself), and CPU nanoseconds per sample with its ratio to the default row (1920×1080,
+// 128). Linear cost
 // is a flat ns/sample column; what is not linear shows as the fixed part (the blur,
 // compose and set-up, which scale with pixels but not samples) at few samples.
 // One run prints every row, so the ratios compare like with like on one machine.
@@ -53,7 +54,7 @@ int main(int argc, char** argv)
         }
     }
     const int sizes[][2] = {{480, 270}, {960, 540}, {1920, 1080}};
-    const int sample_counts[] = {16, 64, 256};
+    const int sample_counts[] = {32, 128, 512};
     const ssdo::Environment sky = ssdo::Environment::constant(0.6f, 0.7f, 0.9f);
     std::vector<Row> rows;
     for (const auto& sz : sizes) {
@@ -87,7 +88,7 @@ int main(int argc, char** argv)
     }
     const Row* ref = nullptr;
     for (const Row& r : rows)
-        if (r.w == 1920 && r.samples == 64)
+        if (r.w == 1920 && r.samples == ssdo::Settings{}.samples)
             ref = &r;
     const double ref_ns = ref ? 1e9 * ref->cpu_s / double(std::max(1ull, ref->taken)) : 1.0;
     std::printf("scene %s, all effects, constant environment, %u hw threads, --threads %d, median of %d\n",

@@ -32,13 +32,16 @@ struct Settings {
     float radius = 1.0f;
     /// Hemisphere directions N per M×M interleaving block: each pixel of the block
     /// takes max(1, N/M²) of them, and the blur merges the block back to N directions.
-    /// Range [1, 4096]. Default 64.
-    int samples = 64;
+    /// Range [1, 4096]. Default 128 (with the default interleave: 8 a pixel).
+    int samples = 128;
     /// Interleaving block size M: neighbouring M×M pixels use different direction
-    /// sets, the geometry-aware blur merges them. 1 disables. Range [1, 8]. Default 2
-    /// (README "Accuracy and speed": the accuracy-vs-time rule accepts it; 4 is 1.85×
-    /// cheaper but smears contact shadows and is 10 % further from Cycles' AO).
-    int interleave = 2;
+    /// sets, the geometry-aware blur merges them. 1 disables. Range [1, 8]. Default 4:
+    /// with 128 samples the accuracy-vs-time rule's pick (README "Accuracy and speed";
+    /// docs/accuracy.md). Against 64 samples at M = 2 (the previous default) it is as
+    /// close or closer to the references on every layer and 0.8× the time, but its 5×5
+    /// blur lightens contact shadows within a pixel or two of a crease (the corner scene
+    /// at h = 0.02: 0.075 above the closed form, against 0.052).
+    int interleave = 4;
     /// Steps K along each sample direction ("samples on a line"): the sample segment
     /// is tested at K points so occluders a single point test misses are found.
     /// Range [1, 64]. Default 4 (tuned on the Cycles fixture: SSAO RMSE 0.022 against

@@ -121,13 +121,14 @@ TEST(Horizon, CornerAtDefaultsIsClose)
         s.estimator = e;
         Result r;
         ASSERT_TRUE(compute_horizon(r, f, Environment::constant(1, 1, 1), s)) << name_of(e);
-        // Tolerance 0.07 at the defaults (16 slices per pixel over a 2×2 block, 4 steps per
-        // side, blurred). Measured GTAO +0.017…+0.053, bitmask +0.021…+0.052: the same
-        // one-sided horizon error, larger with 4 steps; largest at h = 0.02, where the wall
-        // is under a pixel away.
+        // At the defaults (8 slices per pixel over a 4×4 block, 4 steps per side, a 5×5
+        // blur). Measured GTAO +0.009…+0.027, bitmask +0.023…+0.040 for h ≥ 0.25 (the
+        // one-sided horizon error), and +0.095 / +0.100 at h = 0.02, where the wall is
+        // under a pixel away and the blur also reaches pixels two columns further out
+        // (+0.053 / +0.052 at the previous default, 64 slices over 2×2 and a 3×3 blur).
         for (double h : {0.02, 0.25, 0.5, 0.8}) {
             auto [got, expected] = mean_near(f, r.ao, h, s.radius);
-            EXPECT_NEAR(got, expected, 0.07) << name_of(e) << " h = " << h;
+            EXPECT_NEAR(got, expected, h < 0.1 ? 0.11 : 0.06) << name_of(e) << " h = " << h;
         }
     }
 }
@@ -180,8 +181,8 @@ TEST(Horizon, OpenPlaneUnderUniformMapAndBentNormals)
                 c += double(r.bent[3 * i + size_t(k)]) * double(f.normal[3 * i + size_t(k)]);
             worst = std::max(worst, std::acos(std::min(1.0, c)) * 180.0 / kPi);
         }
-        // Tolerance 8°: the slices sample the hemisphere's first moment with 16 directions
-        // per pixel (64 per 2×2 block, then blurred); its quadrature error tilts the mean
+        // Tolerance 8°: the slices sample the hemisphere's first moment with 8 directions
+        // per pixel (128 per 4×4 block, then blurred); its quadrature error tilts the mean
         // direction (measured worst 4.6°, both estimators, on a floor seen at grazing angle).
         EXPECT_LT(worst, 8.0) << name_of(e);
     }

@@ -136,12 +136,15 @@ TEST(Estimate, CornerAtDefaultsIsClose)
     Result r;
     Settings s;
     ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
-    // Defaults trade accuracy for speed: 16 directions per pixel, 64 per 2×2 block, only 2
-    // steps per line (occluders beyond the second jittered step are missed). 0.08 is the
-    // error budget the defaults are chosen for.
+    // Defaults trade accuracy for speed: 8 directions per pixel, 128 per 4×4 block merged
+    // by a 5×5 blur, 4 steps per line. Measured |error| 0.075 at h = 0.02 (the wall under
+    // a pixel away: the blur reaches pixels two columns further out, where the corner's
+    // AO is higher), ≤ 0.01 elsewhere (0.052 and ≤ 0.014 at the previous default, 64
+    // samples at M = 2). 0.08 at the contact is the budget the defaults are held to (64
+    // samples at M = 4 missed it: 0.089); 0.03 elsewhere.
     for (double h : {0.02, 0.25, 0.5, 0.8}) {
         auto [got, expected] = ssdo_test::corner_mean_near(f, r.ao, 1, h, [&](double hh) { return corner_ao(hh, s.radius); });
-        EXPECT_NEAR(got, expected, 0.08) << "h = " << h;
+        EXPECT_NEAR(got, expected, h < 0.1 ? 0.08 : 0.03) << "h = " << h;
     }
 }
 

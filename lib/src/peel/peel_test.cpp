@@ -181,9 +181,9 @@ TEST(Peel, PillarsLayersAndMeshAgainstReference)
         RecordProperty(e == &def ? "pillars_defaults" : "pillars_low_noise", line);
         std::printf("pillars %s: %s\n", e == &def ? "defaults " : "low noise", line);
     }
-    // Measured (200×150): defaults 0.0353, 0.0253, 0.0184, 0.0166; low noise 0.0316,
-    // 0.0218, 0.0107, 0.0071. At the defaults' 16 directions per pixel the sampling noise
-    // every variant shares (0.0166 even with the exact mesh) hides the systematic error;
+    // Measured (200×150): defaults 0.0353, 0.0257, 0.0178, 0.0156; low noise 0.0316,
+    // 0.0218, 0.0107, 0.0071. At the defaults' 8 directions per pixel the sampling noise
+    // every variant shares (0.0156 even with the exact mesh) hides the systematic error;
     // the factor 2 is asserted where noise is low. The bands are the systematic error
     // the layers remove.
     EXPECT_GE(low.ao[0], 2.0 * low.ao[2]) << "plain SSAO is not twice as far from the reference as 2 layers";

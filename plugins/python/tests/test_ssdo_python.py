@@ -261,8 +261,8 @@ class TestSettings(unittest.TestCase):
     def test_defaults_are_the_librarys(self):
         s = ssdo.Settings()
         self.assertEqual(s.radius, 1.0)
-        self.assertEqual(s.samples, 64)
-        self.assertEqual(s.interleave, 2)
+        self.assertEqual(s.samples, 128)
+        self.assertEqual(s.interleave, 4)
         self.assertEqual(s.line_steps, 4)
         self.assertTrue(s.blur)
         self.assertEqual(s.effects, "ao,direct,indirect")

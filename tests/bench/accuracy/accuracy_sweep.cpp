@@ -789,11 +789,11 @@ int main(int argc, char** argv)
     std::vector<Config> configs;
     std::vector<int> samples_list, interleave_list, steps_list;
     if (o.grid == "quick") {
-        samples_list = {16, 64};
-        interleave_list = {1, 2};
+        samples_list = {16, 64, 128};  // 64 at M = 2: the previous default; 128 at M = 4: the default
+        interleave_list = {1, 2, 4};
         steps_list = {2, 4};
     } else {
-        samples_list = {16, 64, 256};
+        samples_list = {16, 64, 128, 256};
         interleave_list = {1, 2, 4};
         steps_list = {1, 2, 4, 8};
     }
@@ -894,7 +894,8 @@ int main(int argc, char** argv)
                     if (!t.builtin && src != 0)
                         continue;
                     Settings s = base;
-                    s.samples = N;  // interleave 2, blurred: the defaults; line_steps do not apply
+                    s.samples = N;  // line_steps do not apply
+                    s.interleave = 2;  // blurred; as the peel rows have always been measured
                     Job j;
                     j.family = src == 0 ? "Peel-layer" : src == 1 ? "Peel-2layers" : "Peel-mesh";
                     j.est = "SSDO";
@@ -1050,6 +1051,8 @@ int main(int argc, char** argv)
                                   (o.ref_direct.empty() ? "" : " ref_direct=" + o.ref_direct) +
                                   (o.ref_indirect.empty() ? "" : " ref_indirect=" + o.ref_indirect) + " radius=" + fmt_g(base.radius))
          << " metric_seconds=" << metric_seconds << " maxrss_mb=" << maxrss_mb() << " ssdo=" << ssdo::version()
+         << " default=SSDO:" << Settings{}.samples << ":" << Settings{}.interleave << ":" << Settings{}.line_steps << ":"
+         << (Settings{}.blur ? 1 : 0)
          << "\n";
     std::cerr << "[" << int(elapsed()) << " s] done: " << o.out << "/sweep.csv\n";
     return 0;

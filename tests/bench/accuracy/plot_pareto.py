@@ -199,7 +199,11 @@ def main():
     cpu_budget = args.budget_ms * ncores
     chosen_ao_cpu, _ = choose(screen, cpu_budget, args.tolerance, ("ao",), "cpu_ms")
     chosen_all_cpu, _ = choose(ssdo, cpu_budget, args.tolerance, default_layers, "cpu_ms")
-    default_key = ("SSDO", 64, 2, 4, 1)
+    # The library's defaults, as the sweep recorded them (Settings{}: samples, interleave,
+    # line steps, blur); older runs without the record had N64 M2 K4 blur.
+    dk = run_kv.get("default", "SSDO:64:2:4:1").split(":")
+    default_key = (dk[0], int(dk[1]), int(dk[2]), int(dk[3]), int(dk[4]))
+    default_label = f"N{dk[1]} M{dk[2]} K{dk[3]}" + (" blur" if dk[4] == "1" else "")
     default = next((a for a in scene_pts if a["key"] == default_key), None)
 
     # ---------------- plot ----------------
@@ -223,7 +227,7 @@ def main():
     ax.axvline(args.budget_ms, color="grey", lw=0.8, ls=":")
     if default:
         ax.scatter([default["time_ms"]], [default["ao_rmse"]], s=220, facecolors="none", edgecolors="black", lw=1.5,
-                   label="current default (N64 M2 K4 blur)")
+                   label=f"current default ({default_label})")
     if chosen_ao:
         ax.scatter([chosen_ao["time_ms"]], [chosen_ao["ao_rmse"]], s=320, facecolors="none", edgecolors="red", lw=2,
                    label=f"rule, SSAO: {chosen_ao['family']} {chosen_ao['label']}")
@@ -357,7 +361,7 @@ def main():
                      f"load does not inflate it): **{c['family']} {c['label']}**, {fmt(c['cpu_ms'], 1)} core-ms, "
                      f"SSAO RMSE {fmt(c['ao_rmse'])}.")
     if default:
-        L.append(f"- Current default (SSDO N64 M2 K4 blur): {fmt(default['time_ms'], 1)} ms, RMSE "
+        L.append(f"- Current default (SSDO {default_label}): {fmt(default['time_ms'], 1)} ms, RMSE "
                  f"{fmt(default['ao_rmse'])} / {fmt(default['direct_rmse'])} / {fmt(default['indirect_rmse'])}"
                  + ("." if shot_mode else f", Cycles AO RMSE {fmt(default.get('fx_ao_rmse'))}."))
     cross = None

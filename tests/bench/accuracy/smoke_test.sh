@@ -52,10 +52,10 @@ assert fixture and set(fixture) == set(shot), "the shot run's settings differ fr
 for k, r in shot.items():
     for c in cols:
         assert r[c] == fixture[k][c], f"{k} {c}: shot {r[c]} != fixture {fixture[k][c]}"
-# Against Cycles' AO pass the default measured 0.0221 (docs/accuracy.md). The bound is loose on
-# purpose (estimator work moves it), tight enough that a wrong channel or window (RMSE ≥ 0.1)
-# fails.
-d = shot[("SSDO", "64", "2", "4", "1")]
+# Against Cycles' AO pass the default (N128 M4 K4 blur) measured 0.0214 (docs/accuracy.md). The
+# bound is loose on purpose (estimator work moves it), tight enough that a wrong channel or window
+# (RMSE ≥ 0.1) fails.
+d = shot[("SSDO", "128", "4", "4", "1")]
 assert 0 < float(d["ao_rmse"]) < 0.035, f"default SSAO RMSE against Cycles AO {d['ao_rmse']}"
 for r in rows("builtin"):
     for c in ("ao_rmse", "time_ms"):
