@@ -99,12 +99,13 @@ bool same_bits(const std::vector<float>& a, const std::vector<float>& b)
 }  // namespace
 
 // The blur gives the definition's bits: sizes that do and do not fill its 32-pixel
-// tiles, 1×1, radius 1–3, 1 and 3 channels blurred together, any threads.
+// tiles, 1×1, radius 1–3 and 16 (wider than the frame), 1 and 3 channels blurred together,
+// any threads.
 TEST(GeometryBlur, GivesTheDefinitionsBits)
 {
     const int sizes[][2] = {{1, 1}, {2, 1}, {37, 29}, {70, 41}, {64, 64}, {5, 90}};
     for (const auto& sz : sizes)
-        for (int r = 1; r <= 3; ++r) {
+        for (int r : {1, 2, 3, 16}) {  // 16: the largest blur_radius Settings accepts
             const Frame f = random_frame(sz[0], sz[1], std::uint32_t(sz[0] * 131 + sz[1] + r));
             const size_t n = f.pixels();
             const std::vector<float> a0 = random_layer(n, 1, 7), b0 = random_layer(n, 3, 8);
@@ -119,6 +120,24 @@ TEST(GeometryBlur, GivesTheDefinitionsBits)
                 EXPECT_TRUE(same_bits(b1, rb)) << "alone: " << sz[0] << "x" << sz[1] << " r " << r;
             }
         }
+}
+
+// Whole tiles and rows of background (the blur passes over them) keep their values, and
+// the pixels next to them get the definition's bits.
+TEST(GeometryBlur, BackgroundTilesAndRowsAsDefined)
+{
+    Frame f = random_frame(70, 80, 11);
+    for (int y = 0; y < f.height; ++y)
+        for (int x = 0; x < f.width; ++x)
+            if (y < 40 || (y % 7 == 0) || (x < 33 && y < 64))
+                f.valid[size_t(y) * size_t(f.width) + size_t(x)] = 0;
+    const std::vector<float> a0 = random_layer(f.pixels(), 1, 12), b0 = random_layer(f.pixels(), 3, 13);
+    for (int r : {1, 2}) {
+        std::vector<float> a = a0, b = b0;
+        geometry_blur({{&a, 1}, {&b, 3}}, f, r, 0.05f, 2);
+        EXPECT_TRUE(same_bits(a, reference_blur(a0, 1, f, r, 0.05f))) << "r " << r;
+        EXPECT_TRUE(same_bits(b, reference_blur(b0, 3, f, r, 0.05f))) << "r " << r;
+    }
 }
 
 // A constant layer over a frame of valid pixels stays constant (a weighted mean of equal
