@@ -11,6 +11,17 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+// The row kernels below also in AVX2, chosen at run time as the estimator's are (and by
+// the same switch, estimate/kernels.h): eight lanes of the same IEEE operations ("avx2"
+// has no FMA to contract them into), so the same bits.
+#if defined(__SSE2__) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define SSDO_BLUR_AVX2 1
+#else
+#define SSDO_BLUR_AVX2 0
+#endif
+
+#include "estimate/kernels.h"
 
 namespace ssdo {
 
@@ -68,6 +79,107 @@ struct TilePlanes {
     size_t at(int x, int y) const { return size_t(y - y0) * size_t(cols) + size_t(x - x0); }
 };
 
+// One window offset's weights for a row of centres (c*: the centres' planes, k*: the
+// neighbours', shifted): per centre the weight in double and its mask, both 0 where the
+// neighbour does not count, and the weight added to the centre's sum. nl is a multiple
+// of the lanes.
+struct RowGeometry {
+    const float *az, *nx, *ny, *nz, *in;
+};
+
+void weights_row(const RowGeometry& c, const RowGeometry& k, int nl, float depth_tolerance, double* w,
+                 std::int64_t* mask, double* wsum)
+{
+    const F4 gate = {kCosGate, kCosGate, kCosGate, kCosGate}, tol = F4{1, 1, 1, 1} * depth_tolerance;
+    for (int i = 0; i < nl; i += 4) {
+        const F4 cs = load<F4>(c.nx + i) * load<F4>(k.nx + i) + load<F4>(c.ny + i) * load<F4>(k.ny + i) +
+                      load<F4>(c.nz + i) * load<F4>(k.nz + i);
+        const F4 c2 = cs * cs, c4 = c2 * c2, w8 = c4 * c4;
+        // Comparisons that are false for NaN: a NaN depth or cosine counts (its NaN weight
+        // then leaves the centre as it is).
+        const F4 zc = load<F4>(c.az + i);
+        const I4 counts = (load<F4>(k.in + i) != 0.0f) & ~(abs4(load<F4>(k.az + i) - zc) > tol * zc) & ~(cs < gate);
+        const L2 m0 = __builtin_convertvector(__builtin_shufflevector(counts, counts, 0, 1), L2);
+        const L2 m1 = __builtin_convertvector(__builtin_shufflevector(counts, counts, 2, 3), L2);
+        const D2 w0 = (D2)((L2)low_d(w8) & m0), w1 = (D2)((L2)high_d(w8) & m1);
+        store(w + i, w0), store(w + i + 2, w1);
+        store(mask + i, m0), store(mask + i + 2, m1);
+        store(wsum + i, load<D2>(wsum + i) + w0);
+        store(wsum + i + 2, load<D2>(wsum + i + 2) + w1);
+    }
+}
+
+// One channel over a row of centres: q = (Σ over the window, in its order, of w·v where
+// the neighbour counts) / wsum. v: the channel's plane at the row's first centre; wk, mk:
+// weights_row's output for each offset, `row` apart.
+void channel_row(const float* v, const std::ptrdiff_t* shift, int window, const double* wk, const std::int64_t* mk,
+                 size_t row, const double* wsum, int nl, double* q)
+{
+    for (int i = 0; i < nl; i += 4) {
+        D2 a0 = {0, 0}, a1 = {0, 0};
+        for (int m = 0; m < window; ++m) {
+            const size_t o = size_t(m) * row + size_t(i);
+            const F4 x = load<F4>(v + shift[m] + i);
+            // A select, not w·v: a value that does not count may be NaN.
+            a0 += (D2)((L2)(load<D2>(wk + o) * low_d(x)) & load<L2>(mk + o));
+            a1 += (D2)((L2)(load<D2>(wk + o + 2) * high_d(x)) & load<L2>(mk + o + 2));
+        }
+        store(q + i, a0 / load<D2>(wsum + i));
+        store(q + i + 2, a1 / load<D2>(wsum + i + 2));
+    }
+}
+
+#if SSDO_BLUR_AVX2
+// weights_row and channel_row, eight centres at a time.
+__attribute__((target("avx2"))) void weights_row_avx2(const RowGeometry& c, const RowGeometry& k, int nl,
+                                                      float depth_tolerance, double* w, std::int64_t* mask,
+                                                      double* wsum)
+{
+    const __m256 gate = _mm256_set1_ps(kCosGate), tol = _mm256_set1_ps(depth_tolerance), zero = _mm256_setzero_ps();
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    for (int i = 0; i < nl; i += 8) {
+        const __m256 cs = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(c.nx + i), _mm256_loadu_ps(k.nx + i)),
+                                                      _mm256_mul_ps(_mm256_loadu_ps(c.ny + i), _mm256_loadu_ps(k.ny + i))),
+                                        _mm256_mul_ps(_mm256_loadu_ps(c.nz + i), _mm256_loadu_ps(k.nz + i)));
+        const __m256 c2 = _mm256_mul_ps(cs, cs), c4 = _mm256_mul_ps(c2, c2), w8 = _mm256_mul_ps(c4, c4);
+        const __m256 zc = _mm256_loadu_ps(c.az + i);
+        const __m256 far = _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(k.az + i), zc), abs_mask),
+                                         _mm256_mul_ps(tol, zc), _CMP_GT_OQ);
+        const __m256 tilted = _mm256_cmp_ps(cs, gate, _CMP_LT_OQ);
+        const __m256 in = _mm256_cmp_ps(_mm256_loadu_ps(k.in + i), zero, _CMP_NEQ_UQ);
+        const __m256i counts = _mm256_castps_si256(_mm256_andnot_ps(tilted, _mm256_andnot_ps(far, in)));
+        const __m256i m0 = _mm256_cvtepi32_epi64(_mm256_castsi256_si128(counts));
+        const __m256i m1 = _mm256_cvtepi32_epi64(_mm256_extracti128_si256(counts, 1));
+        const __m256d w0 = _mm256_and_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(w8)), _mm256_castsi256_pd(m0));
+        const __m256d w1 = _mm256_and_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(w8, 1)), _mm256_castsi256_pd(m1));
+        _mm256_storeu_pd(w + i, w0), _mm256_storeu_pd(w + i + 4, w1);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(mask + i), m0);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(mask + i + 4), m1);
+        _mm256_storeu_pd(wsum + i, _mm256_add_pd(_mm256_loadu_pd(wsum + i), w0));
+        _mm256_storeu_pd(wsum + i + 4, _mm256_add_pd(_mm256_loadu_pd(wsum + i + 4), w1));
+    }
+}
+
+__attribute__((target("avx2"))) void channel_row_avx2(const float* v, const std::ptrdiff_t* shift, int window,
+                                                      const double* wk, const std::int64_t* mk, size_t row,
+                                                      const double* wsum, int nl, double* q)
+{
+    for (int i = 0; i < nl; i += 8) {
+        __m256d a0 = _mm256_setzero_pd(), a1 = _mm256_setzero_pd();
+        for (int m = 0; m < window; ++m) {
+            const size_t o = size_t(m) * row + size_t(i);
+            const __m256 x = _mm256_loadu_ps(v + shift[m] + i);
+            const __m256d p0 = _mm256_mul_pd(_mm256_loadu_pd(wk + o), _mm256_cvtps_pd(_mm256_castps256_ps128(x)));
+            const __m256d p1 = _mm256_mul_pd(_mm256_loadu_pd(wk + o + 4), _mm256_cvtps_pd(_mm256_extractf128_ps(x, 1)));
+            a0 = _mm256_add_pd(a0, _mm256_and_pd(p0, _mm256_loadu_pd(reinterpret_cast<const double*>(mk + o))));
+            a1 = _mm256_add_pd(a1, _mm256_and_pd(p1, _mm256_loadu_pd(reinterpret_cast<const double*>(mk + o + 4))));
+        }
+        _mm256_storeu_pd(q + i, _mm256_div_pd(a0, _mm256_loadu_pd(wsum + i)));
+        _mm256_storeu_pd(q + i + 4, _mm256_div_pd(a1, _mm256_loadu_pd(wsum + i + 4)));
+    }
+}
+#endif
+
 }  // namespace
 
 void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, int radius, float depth_tolerance,
@@ -89,6 +201,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
     outs.reserve(todo.size());
     for (const BlurLayer& l : todo)
         outs.push_back(*l.buf);
+    const bool wide = SSDO_BLUR_AVX2 && detail::wide_kernels_active();
     parallel_for_tiles(W, H, kTile, nthreads, [&](const Tile& t) {
         bool any = false;
         for (int y = t.y0; y < t.y1 && !any; ++y)
@@ -96,11 +209,13 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 any = frame.valid[size_t(y) * size_t(W) + size_t(x)] != 0;
         if (!any)
             return;  // the sky: every pixel keeps its value
-        const int n = t.x1 - t.x0, n4 = (n + 3) / 4 * 4;
+        // Centres padded to whole lanes (8 with the AVX2 kernels, else 4).
+        const int lanes = wide ? 8 : 4;
+        const int n = t.x1 - t.x0, nl = (n + lanes - 1) / lanes * lanes;
         const int rows = t.y1 - t.y0 + 2 * radius;
         TilePlanes p;
         p.x0 = t.x0 - radius, p.y0 = t.y0 - radius;
-        p.cols = n4 + 2 * radius;
+        p.cols = nl + 2 * radius;
         const size_t ps = p.plane_size(rows);
         for (auto* v : {&p.az, &p.nx, &p.ny, &p.nz, &p.in})
             v->assign(ps, 0.0f);
@@ -138,13 +253,13 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
         for (int dy = -radius; dy <= radius; ++dy)
             for (int dx = -radius; dx <= radius; ++dx)
                 shift.push_back(std::ptrdiff_t(dy) * p.cols + dx);
-        const size_t row = size_t(n4);
-        std::vector<double> wk(size_t(window) * row), wsum(row);
+        const size_t row = size_t(nl);
+        std::vector<double> wk(size_t(window) * row), wsum(row), q(row);
         std::vector<std::int64_t> mk(size_t(window) * row);
-        const F4 gate = {kCosGate, kCosGate, kCosGate, kCosGate}, tol = F4{1, 1, 1, 1} * depth_tolerance;
+        auto geometry_at = [&](size_t l) { return RowGeometry{&p.az[l], &p.nx[l], &p.ny[l], &p.nz[l], &p.in[l]}; };
         for (int y = t.y0; y < t.y1; ++y) {
             const size_t c0 = p.at(t.x0, y);
-            const float *caz = &p.az[c0], *cnx = &p.nx[c0], *cny = &p.ny[c0], *cnz = &p.nz[c0], *cin = &p.in[c0];
+            const float* cin = &p.in[c0];
             bool row_any = false;
             for (int i = 0; i < n && !row_any; ++i)
                 row_any = cin[i] != 0.0f;
@@ -155,52 +270,36 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
             // which leaves a sum as it was: no sum is ever −0 (they start at +0, and
             // x + (−x) is +0), and NaN and ±inf stay themselves.
             std::fill(wsum.begin(), wsum.end(), 0.0);
+            const RowGeometry centre = geometry_at(c0);
             for (int m = 0; m < window; ++m) {
-                const size_t k0 = size_t(std::ptrdiff_t(c0) + shift[size_t(m)]);
-                const float *kaz = &p.az[k0], *knx = &p.nx[k0], *kny = &p.ny[k0], *knz = &p.nz[k0], *kin = &p.in[k0];
+                const RowGeometry k = geometry_at(size_t(std::ptrdiff_t(c0) + shift[size_t(m)]));
                 double* w = &wk[size_t(m) * row];
                 std::int64_t* mask = &mk[size_t(m) * row];
-                for (int i = 0; i < n4; i += 4) {
-                    const F4 cs = load<F4>(cnx + i) * load<F4>(knx + i) + load<F4>(cny + i) * load<F4>(kny + i) +
-                                  load<F4>(cnz + i) * load<F4>(knz + i);
-                    const F4 c2 = cs * cs, c4 = c2 * c2, w8 = c4 * c4;
-                    // Comparisons that are false for NaN: a NaN depth or cosine counts (its
-                    // NaN weight then leaves the centre as it is).
-                    const F4 zc = load<F4>(caz + i);
-                    const I4 counts = (load<F4>(kin + i) != 0.0f) & ~(abs4(load<F4>(kaz + i) - zc) > tol * zc) & ~(cs < gate);
-                    const L2 m0 = __builtin_convertvector(__builtin_shufflevector(counts, counts, 0, 1), L2);
-                    const L2 m1 = __builtin_convertvector(__builtin_shufflevector(counts, counts, 2, 3), L2);
-                    const D2 w0 = (D2)((L2)low_d(w8) & m0), w1 = (D2)((L2)high_d(w8) & m1);
-                    store(w + i, w0), store(w + i + 2, w1);
-                    store(mask + i, m0), store(mask + i + 2, m1);
-                    store(&wsum[size_t(i)], load<D2>(&wsum[size_t(i)]) + w0);
-                    store(&wsum[size_t(i) + 2], load<D2>(&wsum[size_t(i) + 2]) + w1);
+#if SSDO_BLUR_AVX2
+                if (wide) {
+                    weights_row_avx2(centre, k, nl, depth_tolerance, w, mask, wsum.data());
+                    continue;
                 }
+#endif
+                weights_row(centre, k, nl, depth_tolerance, w, mask, wsum.data());
             }
-            // Each channel: four centres at a time, their sums in registers over the window.
+            // Each channel: float(Σ / wsum), kept where the centre is valid and something
+            // weighs (else the copy's value stays).
             size_t c = 0;
             for (size_t li = 0; li < todo.size(); ++li) {
                 const size_t ch = size_t(todo[li].channels);
                 float* dst = outs[li].data() + (size_t(y) * size_t(W) + size_t(t.x0)) * ch;
                 for (size_t cc = 0; cc < ch; ++cc, ++c) {
                     const float* v = &p.values[c * ps + c0];
-                    for (int i = 0; i < n4; i += 4) {
-                        D2 a0 = {0, 0}, a1 = {0, 0};
-                        for (int m = 0; m < window; ++m) {
-                            const size_t o = size_t(m) * row + size_t(i);
-                            const F4 x = load<F4>(v + shift[size_t(m)] + i);
-                            // A select, not w·v: a value that does not count may be NaN.
-                            a0 += (D2)((L2)(load<D2>(&wk[o]) * low_d(x)) & load<L2>(&mk[o]));
-                            a1 += (D2)((L2)(load<D2>(&wk[o + 2]) * high_d(x)) & load<L2>(&mk[o + 2]));
-                        }
-                        // float(a / wsum) lane by lane; kept where the centre is valid and
-                        // something weighs (else the copy's value stays).
-                        const D2 q0 = a0 / load<D2>(&wsum[size_t(i)]), q1 = a1 / load<D2>(&wsum[size_t(i) + 2]);
-                        const double q[4] = {q0[0], q0[1], q1[0], q1[1]};
-                        for (int l = 0; l < 4 && i + l < n; ++l)
-                            if (cin[i + l] != 0.0f && wsum[size_t(i + l)] > 0)
-                                dst[size_t(i + l) * ch + cc] = float(q[l]);
-                    }
+#if SSDO_BLUR_AVX2
+                    if (wide)
+                        channel_row_avx2(v, shift.data(), window, wk.data(), mk.data(), row, wsum.data(), nl, q.data());
+                    else
+#endif
+                        channel_row(v, shift.data(), window, wk.data(), mk.data(), row, wsum.data(), nl, q.data());
+                    for (int i = 0; i < n; ++i)
+                        if (cin[i] != 0.0f && wsum[size_t(i)] > 0)
+                            dst[size_t(i) * ch + cc] = float(q[size_t(i)]);
                 }
             }
         }

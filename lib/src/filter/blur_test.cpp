@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "filter/blur.h"
 
+#include "estimate/kernels.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -111,10 +113,17 @@ TEST(GeometryBlur, GivesTheDefinitionsBits)
             const std::vector<float> a0 = random_layer(n, 1, 7), b0 = random_layer(n, 3, 8);
             const std::vector<float> ra = reference_blur(a0, 1, f, r, 0.05f), rb = reference_blur(b0, 3, f, r, 0.05f);
             for (int threads : {1, 2, 5}) {
-                std::vector<float> a = a0, b = b0, none;
-                geometry_blur({{&a, 1}, {&none, 3}, {&b, 3}}, f, r, 0.05f, threads);
-                EXPECT_TRUE(same_bits(a, ra)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads;
-                EXPECT_TRUE(same_bits(b, rb)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads;
+                // The AVX2 row kernels (where the CPU has them) and the SSE2 ones.
+                for (bool wide : {true, false}) {
+                    detail::allow_wide_kernels(wide);
+                    std::vector<float> a = a0, b = b0, none;
+                    geometry_blur({{&a, 1}, {&none, 3}, {&b, 3}}, f, r, 0.05f, threads);
+                    detail::allow_wide_kernels(true);
+                    EXPECT_TRUE(same_bits(a, ra)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads
+                                                  << " wide " << wide;
+                    EXPECT_TRUE(same_bits(b, rb)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads
+                                                  << " wide " << wide;
+                }
                 std::vector<float> b1 = b0;
                 geometry_blur(b1, 3, f, r, 0.05f, threads);
                 EXPECT_TRUE(same_bits(b1, rb)) << "alone: " << sz[0] << "x" << sz[1] << " r " << r;
@@ -132,12 +141,15 @@ TEST(GeometryBlur, BackgroundTilesAndRowsAsDefined)
             if (y < 40 || (y % 7 == 0) || (x < 33 && y < 64))
                 f.valid[size_t(y) * size_t(f.width) + size_t(x)] = 0;
     const std::vector<float> a0 = random_layer(f.pixels(), 1, 12), b0 = random_layer(f.pixels(), 3, 13);
-    for (int r : {1, 2}) {
-        std::vector<float> a = a0, b = b0;
-        geometry_blur({{&a, 1}, {&b, 3}}, f, r, 0.05f, 2);
-        EXPECT_TRUE(same_bits(a, reference_blur(a0, 1, f, r, 0.05f))) << "r " << r;
-        EXPECT_TRUE(same_bits(b, reference_blur(b0, 3, f, r, 0.05f))) << "r " << r;
-    }
+    for (int r : {1, 2})
+        for (bool wide : {true, false}) {
+            detail::allow_wide_kernels(wide);
+            std::vector<float> a = a0, b = b0;
+            geometry_blur({{&a, 1}, {&b, 3}}, f, r, 0.05f, 2);
+            detail::allow_wide_kernels(true);
+            EXPECT_TRUE(same_bits(a, reference_blur(a0, 1, f, r, 0.05f))) << "r " << r << " wide " << wide;
+            EXPECT_TRUE(same_bits(b, reference_blur(b0, 3, f, r, 0.05f))) << "r " << r << " wide " << wide;
+        }
 }
 
 // A constant layer over a frame of valid pixels stays constant (a weighted mean of equal
