@@ -31,10 +31,10 @@ if [ -z "$CXX_CLANG" ] || ! echo 'int main(){}' | "$CXX_CLANG" -x c++ -fsanitize
     exit 2
   fi
 fi
-CC_CLANG=${CXX_CLANG/clang++/clang}
 
+# (The project is C++ only: no C compiler to name.)
 cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$CXX_CLANG" \
-  -DCMAKE_C_COMPILER="$CC_CLANG" -DSSDO_FUZZ=ON -DSSDO_BUILD_PLUGINS=OFF -DSSDO_BUILD_TESTS=ON >/dev/null
+  -DSSDO_FUZZ=ON -DSSDO_BUILD_PLUGINS=OFF -DSSDO_BUILD_TESTS=ON >/dev/null
 cmake --build "$B" -j "$(nproc)" --target ssdo_fuzz_read ssdo_cli
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_odr_violation=0}
