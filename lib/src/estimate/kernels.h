@@ -1,8 +1,29 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// Which depth-test kernels compute() runs (estimate/ssdo.cpp): the AVX2 ones when the CPU
-// has AVX2, else the SSE2 ones. Both give the same bits; this switch exists so that the
+// Which kernels compute() runs (estimate/ssdo.cpp's depth tests, filter/blur.cpp's rows):
+// the AVX2 ones when the CPU has AVX2, else the SSE2 ones. Both give the same bits; this switch exists so that the
 // tests can prove it (ssdo_test.cpp).
+
+// What the build can compile: SSE2 (baseline x86-64) and AVX2 kernels beside them, chosen
+// at run time (the library is built for plain x86-64): GCC and Clang compile functions
+// marked target("avx2") for AVX2 in a generic build. "avx2" does not include FMA, so no
+// multiply-add can be contracted and every lane does the SSE2 kernel's IEEE operations in
+// the same order: the same bits, whichever kernel runs (ssdo_test.cpp:
+// Estimate.WideKernelsGiveTheSameBits; blur_test.cpp for the blur's row kernels).
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#include <xmmintrin.h>
+#define SSDO_SSE2 1
+#else
+#define SSDO_SSE2 0
+#endif
+#if SSDO_SSE2 && (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define SSDO_AVX2 1
+#define SSDO_TARGET_AVX2 __attribute__((target("avx2")))
+#else
+#define SSDO_AVX2 0
+#endif
 
 namespace ssdo::detail {
 

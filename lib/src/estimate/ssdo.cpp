@@ -24,26 +24,7 @@
 #include <sys/mman.h>
 #endif
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#include <xmmintrin.h>
-#define SSDO_SSE2 1
-#else
-#define SSDO_SSE2 0
-#endif
-
-// AVX2 kernels beside the SSE2 ones, chosen at run time (the library is built for plain
-// x86-64): GCC and Clang compile functions marked target("avx2") for AVX2 in a generic
-// build. "avx2" does not include FMA, so no multiply-add can be contracted and every
-// lane does the SSE2 kernel's IEEE operations in the same order: the same bits, whichever
-// kernel runs (ssdo_test.cpp: Estimate.WideKernelsGiveTheSameBits).
-#if SSDO_SSE2 && (defined(__x86_64__) || defined(__i386__)) && (defined(__GNUC__) || defined(__clang__))
-#include <immintrin.h>
-#define SSDO_AVX2 1
-#define SSDO_TARGET_AVX2 __attribute__((target("avx2")))
-#else
-#define SSDO_AVX2 0
-#endif
+// SSDO_SSE2, SSDO_AVX2 and SSDO_TARGET_AVX2: estimate/kernels.h.
 
 #include <algorithm>
 #include <atomic>
@@ -1067,7 +1048,8 @@ void shade_chunk(const Context& cx, PixelState& ps, const Chunk& c)
     if (!cx.want_bent) {
         // The bounce without bent normals: likewise only the occluded directions are
         // visited, in direction order (their look-ups and their bounce have sums of
-        // their own).
+        // their own). Kept apart from the block above: one loop for both, with the bounce
+        // behind a test, made the map's direct light 2–4 % slower (3 alternating pairs).
         ps.open += __builtin_popcountll(c.open);
         for (std::uint64_t m = occluded_directions(c); m; m &= m - 1) {
             const int d = __builtin_ctzll(m);

@@ -2,26 +2,14 @@
 #include "filter/blur.h"
 
 #include "core/parallel.h"
+// The row kernels below also in AVX2, chosen at run time by the estimator's switch
+// (kernels.h says why the bits are the same).
+#include "estimate/kernels.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-// The row kernels below also in AVX2, chosen at run time as the estimator's are (and by
-// the same switch, estimate/kernels.h): eight lanes of the same IEEE operations ("avx2"
-// has no FMA to contract them into), so the same bits.
-#if defined(__SSE2__) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#include <immintrin.h>
-#define SSDO_BLUR_AVX2 1
-#else
-#define SSDO_BLUR_AVX2 0
-#endif
-
-#include "estimate/kernels.h"
 
 namespace ssdo {
 
@@ -38,7 +26,6 @@ constexpr float kCosGate = 0.906f;
 // definition's.
 typedef float F4 __attribute__((vector_size(16)));
 typedef std::int32_t I4 __attribute__((vector_size(16)));
-typedef float F2 __attribute__((vector_size(8)));
 typedef double D2 __attribute__((vector_size(16)));
 typedef std::int64_t L2 __attribute__((vector_size(16)));
 
@@ -56,7 +43,7 @@ inline void store(T* p, V v)
 }
 // Lanes 0–1 and 2–3 of a float vector, in double (the generic form compiles to scalar
 // conversions: SSE2 has the vector one).
-#if defined(__SSE2__)
+#if SSDO_SSE2
 inline D2 low_d(F4 v) { return (D2)_mm_cvtps_pd((__m128)v); }
 inline D2 high_d(F4 v) { return (D2)_mm_cvtps_pd(_mm_movehl_ps((__m128)v, (__m128)v)); }
 #else
@@ -79,14 +66,15 @@ struct TilePlanes {
     size_t at(int x, int y) const { return size_t(y - y0) * size_t(cols) + size_t(x - x0); }
 };
 
-// One window offset's weights for a row of centres (c*: the centres' planes, k*: the
-// neighbours', shifted): per centre the weight in double and its mask, both 0 where the
-// neighbour does not count, and the weight added to the centre's sum. nl is a multiple
-// of the lanes.
+// A row of pixels' geometry planes (TilePlanes), from its first pixel.
 struct RowGeometry {
     const float *az, *nx, *ny, *nz, *in;
 };
 
+// One window offset's weights for a row of centres (c: the centres' planes, k: the
+// neighbours', shifted): per centre the weight in double and its mask, both 0 where the
+// neighbour does not count, and the weight added to the centre's sum. nl is a multiple
+// of the lanes.
 void weights_row(const RowGeometry& c, const RowGeometry& k, int nl, float depth_tolerance, double* w,
                  std::int64_t* mask, double* wsum)
 {
@@ -129,9 +117,9 @@ void channel_row(const float* v, const std::ptrdiff_t* shift, int window, const 
     }
 }
 
-#if SSDO_BLUR_AVX2
+#if SSDO_AVX2
 // weights_row and channel_row, eight centres at a time.
-__attribute__((target("avx2"))) void weights_row_avx2(const RowGeometry& c, const RowGeometry& k, int nl,
+SSDO_TARGET_AVX2 void weights_row_avx2(const RowGeometry& c, const RowGeometry& k, int nl,
                                                       float depth_tolerance, double* w, std::int64_t* mask,
                                                       double* wsum)
 {
@@ -160,7 +148,7 @@ __attribute__((target("avx2"))) void weights_row_avx2(const RowGeometry& c, cons
     }
 }
 
-__attribute__((target("avx2"))) void channel_row_avx2(const float* v, const std::ptrdiff_t* shift, int window,
+SSDO_TARGET_AVX2 void channel_row_avx2(const float* v, const std::ptrdiff_t* shift, int window,
                                                       const double* wk, const std::int64_t* mk, size_t row,
                                                       const double* wsum, int nl, double* q)
 {
@@ -201,7 +189,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
     outs.reserve(todo.size());
     for (const BlurLayer& l : todo)
         outs.push_back(*l.buf);
-    const bool wide = SSDO_BLUR_AVX2 && detail::wide_kernels_active();
+    const bool wide = SSDO_AVX2 && detail::wide_kernels_active();
     parallel_for_tiles(W, H, kTile, nthreads, [&](const Tile& t) {
         bool any = false;
         for (int y = t.y0; y < t.y1 && !any; ++y)
@@ -275,7 +263,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 const RowGeometry k = geometry_at(size_t(std::ptrdiff_t(c0) + shift[size_t(m)]));
                 double* w = &wk[size_t(m) * row];
                 std::int64_t* mask = &mk[size_t(m) * row];
-#if SSDO_BLUR_AVX2
+#if SSDO_AVX2
                 if (wide) {
                     weights_row_avx2(centre, k, nl, depth_tolerance, w, mask, wsum.data());
                     continue;
@@ -291,7 +279,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 float* dst = outs[li].data() + (size_t(y) * size_t(W) + size_t(t.x0)) * ch;
                 for (size_t cc = 0; cc < ch; ++cc, ++c) {
                     const float* v = &p.values[c * ps + c0];
-#if SSDO_BLUR_AVX2
+#if SSDO_AVX2
                     if (wide)
                         channel_row_avx2(v, shift.data(), window, wk.data(), mk.data(), row, wsum.data(), nl, q.data());
                     else
