@@ -201,7 +201,6 @@ constexpr std::uint64_t low_bits(int n)
 struct PixelState {
     size_t i = 0;  // pixel index
     glm::vec3 P{0.0f}, N{0.0f}, T{0.0f}, B{0.0f};
-    glm::vec3 Tw{0.0f}, Bw{0.0f}, Nw{0.0f};  // T, B, N in world space (environment map only)
     const glm::vec3* pat = nullptr;           // its set of local directions (z = normal)
     size_t pat_i = 0;                         // the set's first entry in Context::pattern
     std::uint32_t ph = 0;                     // its jitter hash
@@ -323,18 +322,6 @@ void begin_pixel(const Context& cx, int x, int y, const PatternParams& pp, Pixel
     const float ca = pp.ca, sa = pp.sa;
     ps.T = ca * T0 + sa * B0, ps.B = ca * B0 - sa * T0;
     ps.ph = pp.ph;
-
-    // The frame in world space, for the environment look-ups: a sample's world direction
-    // is then a combination of three vectors (not a matrix product and a normalisation
-    // per sample; the look-up does not need unit length).
-    if (cx.want_direct && !cx.env_constant) {
-        const float* R = cx.cam_to_world;
-        auto to_world = [R](const glm::vec3& v) {
-            return glm::vec3(R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z,
-                             R[6] * v.x + R[7] * v.y + R[8] * v.z);
-        };
-        ps.Tw = to_world(ps.T), ps.Bw = to_world(ps.B), ps.Nw = to_world(ps.N);
-    }
     ps.pat_i = size_t(pp.set) * size_t(cx.spp);
     ps.pat = &cx.pattern[ps.pat_i];
 }
@@ -342,10 +329,22 @@ void begin_pixel(const Context& cx, int x, int y, const PatternParams& pp, Pixel
 // Local direction l (z = normal) in camera space, in the pixel's rotated frame.
 inline glm::vec3 camera_dir(const PixelState& ps, const glm::vec3& l) { return l.x * ps.T + l.y * ps.B + l.z * ps.N; }
 
-// The environment table's tap of direction l (environment map only).
-inline detail::EnvTable::Tap env_tap(const Context& cx, const PixelState& ps, const glm::vec3& l)
+// Camera-space direction v in world space (not normalised: the look-ups do not need unit
+// length), each row's products added left to right. Taken per occluded direction from the
+// camera-space direction the depth tests already use, not per pixel from a world-space
+// frame: only the few occluded directions are looked up (tap_occluded_directions_avx2
+// does these operations eight lanes at a time).
+inline glm::vec3 to_world(const Context& cx, const glm::vec3& v)
 {
-    const glm::vec3 ww = l.x * ps.Tw + l.y * ps.Bw + l.z * ps.Nw;
+    const float* R = cx.cam_to_world;
+    return glm::vec3(R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z,
+                     R[6] * v.x + R[7] * v.y + R[8] * v.z);
+}
+
+// The environment table's tap of camera-space direction w (environment map only).
+inline detail::EnvTable::Tap env_tap(const Context& cx, const glm::vec3& w)
+{
+    const glm::vec3 ww = to_world(cx, w);
     return cx.env_table->tap(ww.x, ww.y, ww.z);
 }
 
@@ -421,7 +420,7 @@ inline void shade_sample(const Context& cx, PixelState& ps, const glm::vec3& l, 
         return;
     }
     if (cx.want_direct && !cx.env_constant)
-        add_light(cx, ps, tap ? *tap : env_tap(cx, ps, l));
+        add_light(cx, ps, tap ? *tap : env_tap(cx, w));
     if (cx.want_indirect && sender != detail::kHiddenSender)
         add_bounce(cx, ps, sender, hit);
 }
@@ -437,7 +436,8 @@ void end_pixel(const Context& cx, const PixelState& ps, const Outputs& out, Coun
         // directions happen to be the bright ones; the blur averages that out, and the
         // compose clamps what is left to ≥ 0.
         float E[3];
-        cx.irradiance->lookup(ps.Nw.x, ps.Nw.y, ps.Nw.z, E);
+        const glm::vec3 Nw = to_world(cx, ps.N);
+        cx.irradiance->lookup(Nw.x, Nw.y, Nw.z, E);
         for (int c = 0; c < 3; ++c)
             out.direct[3 * i + size_t(c)] = E[c] - ps.occ_light[c] * inv;
     }
@@ -885,7 +885,7 @@ inline void tap_occluded_directions(const Context& cx, const PixelState& ps, Chu
         return;
     for (std::uint64_t m = occluded_directions(c); m; m &= m - 1) {
         const int d = __builtin_ctzll(m);
-        c.tap[d] = env_tap(cx, ps, ps.pat[c.j0 + d]);
+        c.tap[d] = env_tap(cx, glm::vec3(c.wx[d], c.wy[d], c.wz[d]));
         cx.env_table->prefetch(c.tap[d]);
     }
 }
@@ -908,22 +908,21 @@ SSDO_TARGET_AVX2 void tap_occluded_directions_avx2(const Context& cx, const Pixe
     const __m256 half = _mm256_set1_ps(0.5f * R), hi = _mm256_set1_ps(R + 0.999f), point5 = _mm256_set1_ps(0.5f);
     const __m256 big = _mm256_set1_ps(3.0e38f), abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     const __m256i stride = _mm256_set1_epi32(et.stride()), three = _mm256_set1_epi32(3);
-    const __m256 Tx = _mm256_set1_ps(ps.Tw.x), Ty = _mm256_set1_ps(ps.Tw.y), Tz = _mm256_set1_ps(ps.Tw.z);
-    const __m256 Bx = _mm256_set1_ps(ps.Bw.x), By = _mm256_set1_ps(ps.Bw.y), Bz = _mm256_set1_ps(ps.Bw.z);
-    const __m256 Nx = _mm256_set1_ps(ps.Nw.x), Ny = _mm256_set1_ps(ps.Nw.y), Nz = _mm256_set1_ps(ps.Nw.z);
-    const size_t j0 = ps.pat_i + size_t(c.j0);
+    const float* Rm = cx.cam_to_world;
+    __m256 Rw[9];
+    for (int k = 0; k < 9; ++k)
+        Rw[k] = _mm256_set1_ps(Rm[k]);
     alignas(32) std::int32_t off[8];
     alignas(32) float txs[8], tys[8];
     for (int g = 0; g < nd; g += 8) {
         const unsigned group = unsigned(occ >> g) & 0xffu;
         if (!group)
             continue;
-        const __m256 lx = _mm256_loadu_ps(&cx.pat_x[j0 + size_t(g)]), ly = _mm256_loadu_ps(&cx.pat_y[j0 + size_t(g)]),
-                     lz = _mm256_loadu_ps(&cx.pat_z[j0 + size_t(g)]);
-        // env_tap: ww = l.x·Tw + l.y·Bw + l.z·Nw, left to right.
-        const __m256 x = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, Tx), _mm256_mul_ps(ly, Bx)), _mm256_mul_ps(lz, Nx));
-        const __m256 y = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, Ty), _mm256_mul_ps(ly, By)), _mm256_mul_ps(lz, Ny));
-        const __m256 z = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(lx, Tz), _mm256_mul_ps(ly, Bz)), _mm256_mul_ps(lz, Nz));
+        const __m256 wx = _mm256_loadu_ps(&c.wx[g]), wy = _mm256_loadu_ps(&c.wy[g]), wz = _mm256_loadu_ps(&c.wz[g]);
+        // env_tap: to_world(w), each row left to right.
+        const __m256 x = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(Rw[0], wx), _mm256_mul_ps(Rw[1], wy)), _mm256_mul_ps(Rw[2], wz));
+        const __m256 y = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(Rw[3], wx), _mm256_mul_ps(Rw[4], wy)), _mm256_mul_ps(Rw[5], wz));
+        const __m256 z = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(Rw[6], wx), _mm256_mul_ps(Rw[7], wy)), _mm256_mul_ps(Rw[8], wz));
         // EnvTable::tap.
         const __m256 l1 = _mm256_add_ps(_mm256_add_ps(_mm256_and_ps(x, abs_mask), _mm256_and_ps(y, abs_mask)),
                                         _mm256_and_ps(z, abs_mask));
