@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <tuple>
 
 namespace ssdo {
 
@@ -100,6 +101,12 @@ void weights_row(const RowGeometry& c, const RowGeometry& k, int nl, float depth
 // One channel over a row of centres: q = (Σ over the window, in its order, of w·v where
 // the neighbour counts) / wsum. v: the channel's plane at the row's first centre; wk, mk:
 // weights_row's output for each offset, `row` apart.
+//
+// Masked: a neighbour that does not count adds +0 (a select), because its value may be
+// NaN or ±inf. Unmasked, for planes whose values are all finite: it adds w·v with w = +0,
+// which is ±0 and leaves the sum's bits as they were (a sum is never −0: see the caller),
+// so both give the same bits there, and the unmasked loop reads no masks.
+template <bool Masked>
 void channel_row(const float* v, const std::ptrdiff_t* shift, int window, const double* wk, const std::int64_t* mk,
                  size_t row, const double* wsum, int nl, double* q)
 {
@@ -108,9 +115,13 @@ void channel_row(const float* v, const std::ptrdiff_t* shift, int window, const 
         for (int m = 0; m < window; ++m) {
             const size_t o = size_t(m) * row + size_t(i);
             const F4 x = load<F4>(v + shift[m] + i);
-            // A select, not w·v: a value that does not count may be NaN.
-            a0 += (D2)((L2)(load<D2>(wk + o) * low_d(x)) & load<L2>(mk + o));
-            a1 += (D2)((L2)(load<D2>(wk + o + 2) * high_d(x)) & load<L2>(mk + o + 2));
+            if constexpr (Masked) {
+                a0 += (D2)((L2)(load<D2>(wk + o) * low_d(x)) & load<L2>(mk + o));
+                a1 += (D2)((L2)(load<D2>(wk + o + 2) * high_d(x)) & load<L2>(mk + o + 2));
+            } else {
+                a0 += load<D2>(wk + o) * low_d(x);
+                a1 += load<D2>(wk + o + 2) * high_d(x);
+            }
         }
         store(q + i, a0 / load<D2>(wsum + i));
         store(q + i + 2, a1 / load<D2>(wsum + i + 2));
@@ -148,6 +159,7 @@ SSDO_TARGET_AVX2 void weights_row_avx2(const RowGeometry& c, const RowGeometry& 
     }
 }
 
+template <bool Masked>
 SSDO_TARGET_AVX2 void channel_row_avx2(const float* v, const std::ptrdiff_t* shift, int window,
                                                       const double* wk, const std::int64_t* mk, size_t row,
                                                       const double* wsum, int nl, double* q)
@@ -157,10 +169,14 @@ SSDO_TARGET_AVX2 void channel_row_avx2(const float* v, const std::ptrdiff_t* shi
         for (int m = 0; m < window; ++m) {
             const size_t o = size_t(m) * row + size_t(i);
             const __m256 x = _mm256_loadu_ps(v + shift[m] + i);
-            const __m256d p0 = _mm256_mul_pd(_mm256_loadu_pd(wk + o), _mm256_cvtps_pd(_mm256_castps256_ps128(x)));
-            const __m256d p1 = _mm256_mul_pd(_mm256_loadu_pd(wk + o + 4), _mm256_cvtps_pd(_mm256_extractf128_ps(x, 1)));
-            a0 = _mm256_add_pd(a0, _mm256_and_pd(p0, _mm256_loadu_pd(reinterpret_cast<const double*>(mk + o))));
-            a1 = _mm256_add_pd(a1, _mm256_and_pd(p1, _mm256_loadu_pd(reinterpret_cast<const double*>(mk + o + 4))));
+            __m256d p0 = _mm256_mul_pd(_mm256_loadu_pd(wk + o), _mm256_cvtps_pd(_mm256_castps256_ps128(x)));
+            __m256d p1 = _mm256_mul_pd(_mm256_loadu_pd(wk + o + 4), _mm256_cvtps_pd(_mm256_extractf128_ps(x, 1)));
+            if constexpr (Masked) {
+                p0 = _mm256_and_pd(p0, _mm256_loadu_pd(reinterpret_cast<const double*>(mk + o)));
+                p1 = _mm256_and_pd(p1, _mm256_loadu_pd(reinterpret_cast<const double*>(mk + o + 4)));
+            }
+            a0 = _mm256_add_pd(a0, p0);
+            a1 = _mm256_add_pd(a1, p1);
         }
         _mm256_storeu_pd(q + i, _mm256_div_pd(a0, _mm256_loadu_pd(wsum + i)));
         _mm256_storeu_pd(q + i + 4, _mm256_div_pd(a1, _mm256_loadu_pd(wsum + i + 4)));
@@ -208,6 +224,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
         for (auto* v : {&p.az, &p.nx, &p.ny, &p.nz, &p.in})
             v->assign(ps, 0.0f);
         p.values.assign(ps * channels, 0.0f);
+        bool nonfinite = false;  // whether some value in the planes is NaN or ±inf (channel_row)
         for (int j = 0; j < rows; ++j) {
             const int y = p.y0 + j;
             if (y < 0 || y >= H)
@@ -228,8 +245,14 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 const float* src = b.buf->data();
                 for (size_t cc = 0; cc < ch; ++cc, ++c) {
                     float* dst = &p.values[c * ps + l0];
-                    for (int x = 0; x < xb - xa; ++x)
-                        dst[x] = src[(k0 + size_t(x)) * ch + cc];
+                    std::uint32_t exp_and = 0x7f800000u;  // stays so only if some value is NaN or ±inf
+                    for (int x = 0; x < xb - xa; ++x) {
+                        const float v = src[(k0 + size_t(x)) * ch + cc];
+                        dst[x] = v;
+                        std::uint32_t bits;
+                        std::memcpy(&bits, &v, sizeof bits);
+                        nonfinite |= (bits & exp_and) == exp_and;
+                    }
                 }
             }
         }
@@ -279,12 +302,14 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 float* dst = outs[li].data() + (size_t(y) * size_t(W) + size_t(t.x0)) * ch;
                 for (size_t cc = 0; cc < ch; ++cc, ++c) {
                     const float* v = &p.values[c * ps + c0];
+                    const auto args = std::make_tuple(v, shift.data(), window, wk.data(), mk.data(), row,
+                                                      wsum.data(), nl, q.data());
 #if SSDO_AVX2
                     if (wide)
-                        channel_row_avx2(v, shift.data(), window, wk.data(), mk.data(), row, wsum.data(), nl, q.data());
+                        std::apply(nonfinite ? channel_row_avx2<true> : channel_row_avx2<false>, args);
                     else
 #endif
-                        channel_row(v, shift.data(), window, wk.data(), mk.data(), row, wsum.data(), nl, q.data());
+                        std::apply(nonfinite ? channel_row<true> : channel_row<false>, args);
                     for (int i = 0; i < n; ++i)
                         if (cin[i] != 0.0f && wsum[size_t(i)] > 0)
                             dst[size_t(i) * ch + cc] = float(q[size_t(i)]);

@@ -90,6 +90,9 @@ std::vector<float> random_layer(size_t n, int ch, std::uint32_t seed)
     for (float& x : v)
         x = u(rng);
     v[0] = std::numeric_limits<float>::quiet_NaN();  // a NaN must stay where it is read
+    // And an inf mid-frame (another tile than pixel 0's, in the larger frames): tiles
+    // with a non-finite value take the masked channel sums, the others the unmasked.
+    v[v.size() / 2] = std::numeric_limits<float>::infinity();
     return v;
 }
 
