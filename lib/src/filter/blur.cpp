@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstring>
 #include <tuple>
+#include <type_traits>
 
 namespace ssdo {
 
@@ -24,11 +25,10 @@ constexpr float kCosGate = 0.906f;
 // Four lanes of the loops over a row's centres (GCC/Clang vector extensions: SSE2 on
 // x86-64, plain code elsewhere). Every lane does the scalar definition's IEEE operations
 // in its order (no FMA contraction at the project's flags), so the bits are the
-// definition's.
+// definition's. The sums are in float, as the definition's: a window's mean of at most
+// 33² values is good to ~1e-6 of it, far below the estimates' noise.
 typedef float F4 __attribute__((vector_size(16)));
 typedef std::int32_t I4 __attribute__((vector_size(16)));
-typedef double D2 __attribute__((vector_size(16)));
-typedef std::int64_t L2 __attribute__((vector_size(16)));
 
 template <class V, class T>
 inline V load(const T* p)
@@ -42,15 +42,6 @@ inline void store(T* p, V v)
 {
     std::memcpy(p, &v, sizeof v);
 }
-// Lanes 0–1 and 2–3 of a float vector, in double (the generic form compiles to scalar
-// conversions: SSE2 has the vector one).
-#if SSDO_SSE2
-inline D2 low_d(F4 v) { return (D2)_mm_cvtps_pd((__m128)v); }
-inline D2 high_d(F4 v) { return (D2)_mm_cvtps_pd(_mm_movehl_ps((__m128)v, (__m128)v)); }
-#else
-inline D2 low_d(F4 v) { return __builtin_convertvector(__builtin_shufflevector(v, v, 0, 1), D2); }
-inline D2 high_d(F4 v) { return __builtin_convertvector(__builtin_shufflevector(v, v, 2, 3), D2); }
-#endif
 inline F4 abs4(F4 v) { return (F4)((I4)v & I4{0x7fffffff, 0x7fffffff, 0x7fffffff, 0x7fffffff}); }
 
 // One tile with its halo of `radius` pixels, as planes: the geometry the weights need
@@ -73,11 +64,10 @@ struct RowGeometry {
 };
 
 // One window offset's weights for a row of centres (c: the centres' planes, k: the
-// neighbours', shifted): per centre the weight in double and its mask, both 0 where the
-// neighbour does not count, and the weight added to the centre's sum. nl is a multiple
-// of the lanes.
-void weights_row(const RowGeometry& c, const RowGeometry& k, int nl, float depth_tolerance, double* w,
-                 std::int64_t* mask, double* wsum)
+// neighbours', shifted): per centre the weight and its mask, both 0 where the neighbour
+// does not count, and the weight added to the centre's sum. nl is a multiple of the lanes.
+void weights_row(const RowGeometry& c, const RowGeometry& k, int nl, float depth_tolerance, float* w,
+                 std::int32_t* mask, float* wsum)
 {
     const F4 gate = {kCosGate, kCosGate, kCosGate, kCosGate}, tol = F4{1, 1, 1, 1} * depth_tolerance;
     for (int i = 0; i < nl; i += 4) {
@@ -88,13 +78,10 @@ void weights_row(const RowGeometry& c, const RowGeometry& k, int nl, float depth
         // then leaves the centre as it is).
         const F4 zc = load<F4>(c.az + i);
         const I4 counts = (load<F4>(k.in + i) != 0.0f) & ~(abs4(load<F4>(k.az + i) - zc) > tol * zc) & ~(cs < gate);
-        const L2 m0 = __builtin_convertvector(__builtin_shufflevector(counts, counts, 0, 1), L2);
-        const L2 m1 = __builtin_convertvector(__builtin_shufflevector(counts, counts, 2, 3), L2);
-        const D2 w0 = (D2)((L2)low_d(w8) & m0), w1 = (D2)((L2)high_d(w8) & m1);
-        store(w + i, w0), store(w + i + 2, w1);
-        store(mask + i, m0), store(mask + i + 2, m1);
-        store(wsum + i, load<D2>(wsum + i) + w0);
-        store(wsum + i + 2, load<D2>(wsum + i + 2) + w1);
+        const F4 wv = (F4)((I4)w8 & counts);
+        store(w + i, wv);
+        store(mask + i, counts);
+        store(wsum + i, load<F4>(wsum + i) + wv);
     }
 }
 
@@ -107,32 +94,27 @@ void weights_row(const RowGeometry& c, const RowGeometry& k, int nl, float depth
 // which is ±0 and leaves the sum's bits as they were (a sum is never −0: see the caller),
 // so both give the same bits there, and the unmasked loop reads no masks.
 template <bool Masked>
-void channel_row(const float* v, const std::ptrdiff_t* shift, int window, const double* wk, const std::int64_t* mk,
-                 size_t row, const double* wsum, int nl, double* q)
+void channel_row(const float* v, const std::ptrdiff_t* shift, int window, const float* wk, const std::int32_t* mk,
+                 size_t row, const float* wsum, int nl, float* q)
 {
     for (int i = 0; i < nl; i += 4) {
-        D2 a0 = {0, 0}, a1 = {0, 0};
+        F4 a = {0, 0, 0, 0};
         for (int m = 0; m < window; ++m) {
             const size_t o = size_t(m) * row + size_t(i);
-            const F4 x = load<F4>(v + shift[m] + i);
-            if constexpr (Masked) {
-                a0 += (D2)((L2)(load<D2>(wk + o) * low_d(x)) & load<L2>(mk + o));
-                a1 += (D2)((L2)(load<D2>(wk + o + 2) * high_d(x)) & load<L2>(mk + o + 2));
-            } else {
-                a0 += load<D2>(wk + o) * low_d(x);
-                a1 += load<D2>(wk + o + 2) * high_d(x);
-            }
+            const F4 p = load<F4>(wk + o) * load<F4>(v + shift[m] + i);
+            if constexpr (Masked)
+                a += (F4)((I4)p & load<I4>(mk + o));
+            else
+                a += p;
         }
-        store(q + i, a0 / load<D2>(wsum + i));
-        store(q + i + 2, a1 / load<D2>(wsum + i + 2));
+        store(q + i, a / load<F4>(wsum + i));
     }
 }
 
 #if SSDO_AVX2
 // weights_row and channel_row, eight centres at a time.
-SSDO_TARGET_AVX2 void weights_row_avx2(const RowGeometry& c, const RowGeometry& k, int nl,
-                                                      float depth_tolerance, double* w, std::int64_t* mask,
-                                                      double* wsum)
+SSDO_TARGET_AVX2 void weights_row_avx2(const RowGeometry& c, const RowGeometry& k, int nl, float depth_tolerance,
+                                       float* w, std::int32_t* mask, float* wsum)
 {
     const __m256 gate = _mm256_set1_ps(kCosGate), tol = _mm256_set1_ps(depth_tolerance), zero = _mm256_setzero_ps();
     const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
@@ -146,40 +128,28 @@ SSDO_TARGET_AVX2 void weights_row_avx2(const RowGeometry& c, const RowGeometry& 
                                          _mm256_mul_ps(tol, zc), _CMP_GT_OQ);
         const __m256 tilted = _mm256_cmp_ps(cs, gate, _CMP_LT_OQ);
         const __m256 in = _mm256_cmp_ps(_mm256_loadu_ps(k.in + i), zero, _CMP_NEQ_UQ);
-        const __m256i counts = _mm256_castps_si256(_mm256_andnot_ps(tilted, _mm256_andnot_ps(far, in)));
-        const __m256i m0 = _mm256_cvtepi32_epi64(_mm256_castsi256_si128(counts));
-        const __m256i m1 = _mm256_cvtepi32_epi64(_mm256_extracti128_si256(counts, 1));
-        const __m256d w0 = _mm256_and_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(w8)), _mm256_castsi256_pd(m0));
-        const __m256d w1 = _mm256_and_pd(_mm256_cvtps_pd(_mm256_extractf128_ps(w8, 1)), _mm256_castsi256_pd(m1));
-        _mm256_storeu_pd(w + i, w0), _mm256_storeu_pd(w + i + 4, w1);
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(mask + i), m0);
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(mask + i + 4), m1);
-        _mm256_storeu_pd(wsum + i, _mm256_add_pd(_mm256_loadu_pd(wsum + i), w0));
-        _mm256_storeu_pd(wsum + i + 4, _mm256_add_pd(_mm256_loadu_pd(wsum + i + 4), w1));
+        const __m256 counts = _mm256_andnot_ps(tilted, _mm256_andnot_ps(far, in));
+        const __m256 wv = _mm256_and_ps(w8, counts);
+        _mm256_storeu_ps(w + i, wv);
+        _mm256_storeu_ps(reinterpret_cast<float*>(mask + i), counts);
+        _mm256_storeu_ps(wsum + i, _mm256_add_ps(_mm256_loadu_ps(wsum + i), wv));
     }
 }
 
 template <bool Masked>
-SSDO_TARGET_AVX2 void channel_row_avx2(const float* v, const std::ptrdiff_t* shift, int window,
-                                                      const double* wk, const std::int64_t* mk, size_t row,
-                                                      const double* wsum, int nl, double* q)
+SSDO_TARGET_AVX2 void channel_row_avx2(const float* v, const std::ptrdiff_t* shift, int window, const float* wk,
+                                       const std::int32_t* mk, size_t row, const float* wsum, int nl, float* q)
 {
     for (int i = 0; i < nl; i += 8) {
-        __m256d a0 = _mm256_setzero_pd(), a1 = _mm256_setzero_pd();
+        __m256 a = _mm256_setzero_ps();
         for (int m = 0; m < window; ++m) {
             const size_t o = size_t(m) * row + size_t(i);
-            const __m256 x = _mm256_loadu_ps(v + shift[m] + i);
-            __m256d p0 = _mm256_mul_pd(_mm256_loadu_pd(wk + o), _mm256_cvtps_pd(_mm256_castps256_ps128(x)));
-            __m256d p1 = _mm256_mul_pd(_mm256_loadu_pd(wk + o + 4), _mm256_cvtps_pd(_mm256_extractf128_ps(x, 1)));
-            if constexpr (Masked) {
-                p0 = _mm256_and_pd(p0, _mm256_loadu_pd(reinterpret_cast<const double*>(mk + o)));
-                p1 = _mm256_and_pd(p1, _mm256_loadu_pd(reinterpret_cast<const double*>(mk + o + 4)));
-            }
-            a0 = _mm256_add_pd(a0, p0);
-            a1 = _mm256_add_pd(a1, p1);
+            __m256 p = _mm256_mul_ps(_mm256_loadu_ps(wk + o), _mm256_loadu_ps(v + shift[m] + i));
+            if constexpr (Masked)
+                p = _mm256_and_ps(p, _mm256_loadu_ps(reinterpret_cast<const float*>(mk + o)));
+            a = _mm256_add_ps(a, p);
         }
-        _mm256_storeu_pd(q + i, _mm256_div_pd(a0, _mm256_loadu_pd(wsum + i)));
-        _mm256_storeu_pd(q + i + 4, _mm256_div_pd(a1, _mm256_loadu_pd(wsum + i + 4)));
+        _mm256_storeu_ps(q + i, _mm256_div_ps(a, _mm256_loadu_ps(wsum + i)));
     }
 }
 #endif
@@ -224,7 +194,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
         for (auto* v : {&p.az, &p.nx, &p.ny, &p.nz, &p.in})
             v->assign(ps, 0.0f);
         p.values.assign(ps * channels, 0.0f);
-        bool nonfinite = false;  // whether some value in the planes is NaN or ±inf (channel_row)
+        std::uint32_t bad = 0;  // 1 once a value copied into the planes is NaN or ±inf
         for (int j = 0; j < rows; ++j) {
             const int y = p.y0 + j;
             if (y < 0 || y >= H)
@@ -239,34 +209,46 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 p.az[l] = std::fabs(frame.position[3 * k + 2]);
                 p.nx[l] = frame.normal[3 * k], p.ny[l] = frame.normal[3 * k + 1], p.nz[l] = frame.normal[3 * k + 2];
             }
+            // The layers' values, deinterleaved (a layer's channels in one pass over its
+            // row), noting whether any is NaN or ±inf: all exponent bits set.
             size_t c = 0;
             for (const BlurLayer& b : todo) {
                 const size_t ch = size_t(b.channels);
-                const float* src = b.buf->data();
-                for (size_t cc = 0; cc < ch; ++cc, ++c) {
-                    float* dst = &p.values[c * ps + l0];
-                    std::uint32_t exp_and = 0x7f800000u;  // stays so only if some value is NaN or ±inf
-                    for (int x = 0; x < xb - xa; ++x) {
-                        const float v = src[(k0 + size_t(x)) * ch + cc];
-                        dst[x] = v;
-                        std::uint32_t bits;
-                        std::memcpy(&bits, &v, sizeof bits);
-                        nonfinite |= (bits & exp_and) == exp_and;
-                    }
-                }
+                const float* src = b.buf->data() + k0 * ch;
+                const int nx = xb - xa;
+                // width: the channels as a constant the loop unrolls by (1 and 3, the
+                // layers' widths), or 0 for any other (then ch).
+                auto copy = [&](auto width) {
+                    const size_t C = decltype(width)::value ? decltype(width)::value : ch;
+                    for (int x = 0; x < nx; ++x)
+                        for (size_t cc = 0; cc < C; ++cc) {
+                            std::uint32_t bits;
+                            std::memcpy(&bits, &src[size_t(x) * C + cc], sizeof bits);
+                            std::memcpy(&p.values[(c + cc) * ps + l0 + size_t(x)], &bits, sizeof bits);
+                            bad |= std::uint32_t((bits & 0x7f800000u) == 0x7f800000u);
+                        }
+                };
+                if (ch == 1)
+                    copy(std::integral_constant<size_t, 1>{});
+                else if (ch == 3)
+                    copy(std::integral_constant<size_t, 3>{});
+                else
+                    copy(std::integral_constant<size_t, 0>{});
+                c += ch;
             }
         }
+        const bool nonfinite = bad != 0;  // some value in the planes is NaN or ±inf (channel_row)
         // The window's offsets in window order (dy, then dx): their plane shifts, and per
-        // offset and centre (a row, padded to whole lanes) the weight in double and its
-        // mask, both 0 where the neighbour does not count.
+        // offset and centre (a row, padded to whole lanes) the weight and its mask, both 0
+        // where the neighbour does not count.
         const int window = (2 * radius + 1) * (2 * radius + 1);
         std::vector<std::ptrdiff_t> shift;
         for (int dy = -radius; dy <= radius; ++dy)
             for (int dx = -radius; dx <= radius; ++dx)
                 shift.push_back(std::ptrdiff_t(dy) * p.cols + dx);
         const size_t row = size_t(nl);
-        std::vector<double> wk(size_t(window) * row), wsum(row), q(row);
-        std::vector<std::int64_t> mk(size_t(window) * row);
+        std::vector<float> wk(size_t(window) * row), wsum(row), q(row);
+        std::vector<std::int32_t> mk(size_t(window) * row);
         auto geometry_at = [&](size_t l) { return RowGeometry{&p.az[l], &p.nx[l], &p.ny[l], &p.nz[l], &p.in[l]}; };
         for (int y = t.y0; y < t.y1; ++y) {
             const size_t c0 = p.at(t.x0, y);
@@ -280,12 +262,12 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
             // definition (blur.h) takes them in. A neighbour that does not count adds +0,
             // which leaves a sum as it was: no sum is ever −0 (they start at +0, and
             // x + (−x) is +0), and NaN and ±inf stay themselves.
-            std::fill(wsum.begin(), wsum.end(), 0.0);
+            std::fill(wsum.begin(), wsum.end(), 0.0f);
             const RowGeometry centre = geometry_at(c0);
             for (int m = 0; m < window; ++m) {
                 const RowGeometry k = geometry_at(size_t(std::ptrdiff_t(c0) + shift[size_t(m)]));
-                double* w = &wk[size_t(m) * row];
-                std::int64_t* mask = &mk[size_t(m) * row];
+                float* w = &wk[size_t(m) * row];
+                std::int32_t* mask = &mk[size_t(m) * row];
 #if SSDO_AVX2
                 if (wide) {
                     weights_row_avx2(centre, k, nl, depth_tolerance, w, mask, wsum.data());
@@ -294,7 +276,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
 #endif
                 weights_row(centre, k, nl, depth_tolerance, w, mask, wsum.data());
             }
-            // Each channel: float(Σ / wsum), kept where the centre is valid and something
+            // Each channel: Σ / wsum, kept where the centre is valid and something
             // weighs (else the copy's value stays).
             size_t c = 0;
             for (size_t li = 0; li < todo.size(); ++li) {
@@ -312,7 +294,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                         std::apply(nonfinite ? channel_row<true> : channel_row<false>, args);
                     for (int i = 0; i < n; ++i)
                         if (cin[i] != 0.0f && wsum[size_t(i)] > 0)
-                            dst[size_t(i) * ch + cc] = float(q[size_t(i)]);
+                            dst[size_t(i) * ch + cc] = q[size_t(i)];
                 }
             }
         }

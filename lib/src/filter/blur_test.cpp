@@ -18,7 +18,7 @@ namespace {
 // The blur's definition (blur.h), one pixel and one channel at a time: a neighbour
 // counts unless it is outside the image or invalid, its |z| differs from the centre's by
 // more than depth_tolerance·|z_c|, or its normal's dot with the centre's is below
-// cos 25° (0.906); it weighs (n_c·n_k)⁸; sums in double, in window order.
+// cos 25° (0.906); it weighs (n_c·n_k)⁸; sums in float, in window order.
 std::vector<float> reference_blur(const std::vector<float>& src, int ch, const Frame& f, int r, float tol)
 {
     std::vector<float> dst = src;
@@ -29,7 +29,7 @@ std::vector<float> reference_blur(const std::vector<float>& src, int ch, const F
                 continue;
             const float zc = std::fabs(f.position[3 * c + 2]);
             for (int cc = 0; cc < ch; ++cc) {
-                double acc = 0, wsum = 0;
+                float acc = 0, wsum = 0;
                 for (int dy = -r; dy <= r; ++dy)
                     for (int dx = -r; dx <= r; ++dx) {
                         const int xx = x + dx, yy = y + dy;
@@ -43,12 +43,12 @@ std::vector<float> reference_blur(const std::vector<float>& src, int ch, const F
                         if (cs < 0.906f)
                             continue;
                         const float c2 = cs * cs, c4 = c2 * c2;
-                        const double w = double(c4 * c4);
-                        acc += w * double(src[k * size_t(ch) + size_t(cc)]);
+                        const float w = c4 * c4;
+                        acc += w * src[k * size_t(ch) + size_t(cc)];
                         wsum += w;
                     }
                 if (wsum > 0)
-                    dst[c * size_t(ch) + size_t(cc)] = float(acc / wsum);
+                    dst[c * size_t(ch) + size_t(cc)] = acc / wsum;
             }
         }
     return dst;
@@ -104,8 +104,8 @@ bool same_bits(const std::vector<float>& a, const std::vector<float>& b)
 }  // namespace
 
 // The blur gives the definition's bits: sizes that do and do not fill its 32-pixel
-// tiles, 1×1, radius 1–3 and 16 (wider than the frame), 1 and 3 channels blurred together,
-// any threads.
+// tiles, 1×1, radius 1–3 and 16 (wider than the frame), 1, 3 and 2 channels blurred
+// together, any threads.
 TEST(GeometryBlur, GivesTheDefinitionsBits)
 {
     const int sizes[][2] = {{1, 1}, {2, 1}, {37, 29}, {70, 41}, {64, 64}, {5, 90}};
@@ -113,15 +113,18 @@ TEST(GeometryBlur, GivesTheDefinitionsBits)
         for (int r : {1, 2, 3, 16}) {  // 16: the largest blur_radius Settings accepts
             const Frame f = random_frame(sz[0], sz[1], std::uint32_t(sz[0] * 131 + sz[1] + r));
             const size_t n = f.pixels();
-            const std::vector<float> a0 = random_layer(n, 1, 7), b0 = random_layer(n, 3, 8);
+            const std::vector<float> a0 = random_layer(n, 1, 7), b0 = random_layer(n, 3, 8), c0 = random_layer(n, 2, 9);
             const std::vector<float> ra = reference_blur(a0, 1, f, r, 0.05f), rb = reference_blur(b0, 3, f, r, 0.05f);
+            const std::vector<float> rc = reference_blur(c0, 2, f, r, 0.05f);  // a width no layer has: the general copy
             for (int threads : {1, 2, 5}) {
                 // The AVX2 row kernels (where the CPU has them) and the SSE2 ones.
                 for (bool wide : {true, false}) {
                     detail::allow_wide_kernels(wide);
-                    std::vector<float> a = a0, b = b0, none;
-                    geometry_blur({{&a, 1}, {&none, 3}, {&b, 3}}, f, r, 0.05f, threads);
+                    std::vector<float> a = a0, b = b0, c = c0, none;
+                    geometry_blur({{&a, 1}, {&none, 3}, {&b, 3}, {&c, 2}}, f, r, 0.05f, threads);
                     detail::allow_wide_kernels(true);
+                    EXPECT_TRUE(same_bits(c, rc)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads
+                                                  << " wide " << wide;
                     EXPECT_TRUE(same_bits(a, ra)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads
                                                   << " wide " << wide;
                     EXPECT_TRUE(same_bits(b, rb)) << sz[0] << "x" << sz[1] << " r " << r << " threads " << threads
