@@ -163,6 +163,12 @@ bool TileSkip::open(const Tile& t) const
     const TileStats& T = stats_[size_t(t.y0 / tile_) * size_t(tiles_x_) + size_t(t.x0 / tile_)];
     if (T.count == 0 || !T.usable)
         return false;
+    // T's own pixels are reachable (its footprint holds them at their own depths), so a
+    // tile that is not one plane itself fails the check below at once: said here, before
+    // any work (most tiles of a shot: curved surfaces, creases). The same decision.
+    const double ep_limit = bias_dist_ / 20.2;  // (B) cannot hold beyond this
+    if (!(T.en <= 1e-4 && T.ep <= ep_limit))
+        return false;
     const double r = radius_;
     const double* n0 = T.n;
     const double c0 = T.c;
@@ -207,7 +213,12 @@ bool TileSkip::open(const Tile& t) const
     for (int k = 0; k < 3; ++k)
         lo[k] = T.lo[k], hi[k] = T.hi[k];
     double scanned = 0;
-    const double ep_limit = bias_dist_ / 20.2;  // (B) cannot hold beyond this
+    // Two passes over the footprint's tiles: first those wholly reachable or not at all
+    // (their statistics only), then the partly reachable ones pixel by pixel — so that a
+    // footprint that fails on statistics fails before any scan. The decision does not
+    // depend on the order: en, ep and the pixels scanned only grow, and the check after
+    // each tile is the final one's on what has been seen so far.
+    for (int pass = 0; pass < 2; ++pass)
     for (int ty = ty0; ty <= ty1; ++ty)
         for (int tx = tx0; tx <= tx1; ++tx) {
             const TileStats& K = stats_[size_t(ty) * size_t(tiles_x_) + size_t(tx)];
@@ -218,7 +229,10 @@ bool TileSkip::open(const Tile& t) const
             const double dmin = -K.hi[2], dmax = -K.lo[2];
             if (dmax < w_lo || dmin > w_hi)
                 continue;  // no pixel of this tile is reachable
-            if (dmin >= w_lo && dmax <= w_hi) {
+            const bool whole = dmin >= w_lo && dmax <= w_hi;
+            if (whole != (pass == 0))
+                continue;  // the other pass's
+            if (whole) {
                 // All reachable: the tile's statistics against (n0, c0), by the triangle
                 // inequality (|n_K − n0| moves each normal and each plane offset).
                 const double dn = dist3(K.n, n0);
