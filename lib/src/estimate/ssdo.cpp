@@ -1240,27 +1240,45 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     const int W = frame.width, H = frame.height;
     const size_t n = frame.pixels();
 
+    // compute()'s tiles (the estimate's loop below).
+    const int tile = 32;
+    const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
+    // Plan rule: a tile where no occluder can lie within r_max is not sampled; its open
+    // result is written directly (the rule and its proof: estimate/tile_skip.cpp).
+    detail::TileSkip skip;
+    skip.init(frame, s, env, cx.want_direct, cx.rays != nullptr, tile);
+
     // The frame packed for the depth tests (20 bytes a pixel; the ray-cast path does not
-    // test depths).
+    // test depths), in rows; after each band of a tile's height, its tiles' skip
+    // statistics, from the positions and normals just read (in cache: a pass of their
+    // own read them from memory again, ~11 ms a 1080p frame on one core). Each band is
+    // gathered by the chunk its first row is in.
     TexelBuffer<DepthTexel> texels;
     TexelBuffer<SenderTexel> senders;
     if (!cx.rays) {
         texels.allocate(n);
         if (cx.want_indirect)
             senders.allocate(n);
-        parallel_for(H, nthreads, [&](int y0, int y1) {
+        parallel_for(H, nthreads, [&](int ya, int yb) {
             const float nan = std::numeric_limits<float>::quiet_NaN();
-            for (size_t i = size_t(y0) * size_t(W); i < size_t(y1) * size_t(W); ++i) {
-                DepthTexel& t = texels[i];
-                if (!frame.valid[i]) {
-                    t = DepthTexel{nan, 0, 0, 0, 0};
-                    continue;
+            for (int y0 = ya; y0 < yb;) {
+                const int y1 = std::min(yb, (y0 / tile + 1) * tile);  // to the end of y0's band
+                for (size_t i = size_t(y0) * size_t(W); i < size_t(y1) * size_t(W); ++i) {
+                    DepthTexel& t = texels[i];
+                    if (!frame.valid[i]) {
+                        t = DepthTexel{nan, 0, 0, 0, 0};
+                        continue;
+                    }
+                    const glm::vec3 S(frame.position[3 * i], frame.position[3 * i + 1], frame.position[3 * i + 2]);
+                    const glm::vec3 NS(frame.normal[3 * i], frame.normal[3 * i + 1], frame.normal[3 * i + 2]);
+                    t = DepthTexel{S.z, NS.x, NS.y, NS.z, glm::dot(S, NS)};
+                    if (cx.want_indirect)
+                        senders[i] =
+                            SenderTexel{S.x, S.y, frame.direct[3 * i], frame.direct[3 * i + 1], frame.direct[3 * i + 2]};
                 }
-                const glm::vec3 S(frame.position[3 * i], frame.position[3 * i + 1], frame.position[3 * i + 2]);
-                const glm::vec3 NS(frame.normal[3 * i], frame.normal[3 * i + 1], frame.normal[3 * i + 2]);
-                t = DepthTexel{S.z, NS.x, NS.y, NS.z, glm::dot(S, NS)};
-                if (cx.want_indirect)
-                    senders[i] = SenderTexel{S.x, S.y, frame.direct[3 * i], frame.direct[3 * i + 1], frame.direct[3 * i + 2]};
+                if (y0 % tile == 0)
+                    skip.gather_band(y0 / tile);
+                y0 = y1;
             }
         });
         cx.texels = texels.data();
@@ -1275,13 +1293,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
         bent.assign(3 * n, 0.0f);
 
     // Per-tile counters, summed in tile order afterwards: deterministic totals.
-    const int tile = 32;
-    const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
     std::vector<Counters> tile_counts(size_t(tiles_x) * size_t(tiles_y));
-    // Plan rule: a tile where no occluder can lie within r_max is not sampled; its open
-    // result is written directly (the rule and its proof: estimate/tile_skip.cpp).
-    detail::TileSkip skip;
-    skip.init(frame, s, env, cx.want_direct, cx.rays != nullptr, tile, nthreads);
     parallel_for_tiles(W, H, tile, nthreads, [&](const Tile& t) {
         // Counted on the stack, stored once: the tiles' counters share cache lines (64
         // bytes each, at the vector's alignment), and the other thread's tile is often the

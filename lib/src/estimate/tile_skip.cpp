@@ -81,7 +81,7 @@ inline double dist3(const double a[3], const double b[3])
 }  // namespace
 
 void TileSkip::init(const Frame& frame, const Settings& s, const Environment& env, bool want_direct,
-                    bool ray_visibility, int tile, int nthreads)
+                    bool ray_visibility, int tile)
 {
     f_ = &frame;
     tile_ = tile;
@@ -102,14 +102,22 @@ void TileSkip::init(const Frame& frame, const Settings& s, const Environment& en
     fx_ = double(float(frame.camera.fx)), fy_ = double(float(frame.camera.fy));
     cx_ = double(float(frame.camera.cx - frame.origin_x)), cy_ = double(float(frame.camera.cy - frame.origin_y));
 
-    // Per-tile statistics of the foreground, in one pass (double, exact from the floats).
+    // Per-tile statistics of the foreground (gather_band(); double, exact from the floats).
     tiles_x_ = (frame.width + tile - 1) / tile;
     tiles_y_ = (frame.height + tile - 1) / tile;
     stats_.assign(size_t(tiles_x_) * size_t(tiles_y_), TileStats{});
-    parallel_for_tiles(frame.width, frame.height, tile, nthreads, [&](const Tile& t) {
-        TileStats& st = stats_[size_t(t.y0 / tile) * size_t(tiles_x_) + size_t(t.x0 / tile)];
-        gather(t, st);
-    });
+}
+
+void TileSkip::gather_band(int band)
+{
+    if (!enabled_ || band < 0 || band >= tiles_y_)
+        return;
+    const Frame& f = *f_;
+    const int y0 = band * tile_, y1 = std::min(f.height, y0 + tile_);
+    for (int tx = 0; tx < tiles_x_; ++tx) {
+        const Tile t{tx * tile_, y0, std::min(f.width, (tx + 1) * tile_), y1};
+        gather(t, stats_[size_t(band) * size_t(tiles_x_) + size_t(tx)]);
+    }
 }
 
 // The statistics of one tile's foreground pixels against the plane of its first one.

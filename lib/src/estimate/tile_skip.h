@@ -29,8 +29,18 @@ public:
     /// Decides whether the shortcut can apply under these settings at all (it cannot with
     /// ray-cast visibility, an orthographic camera or a zero bias — see tile_skip.cpp),
     /// and remembers what the open result is. `tile` is the tile size of compute()'s loop.
+    /// Then, when enabled(), gather_band() must be called for every band of tiles before
+    /// the first open().
     void init(const Frame& frame, const Settings& s, const Environment& env, bool want_direct, bool ray_visibility,
-              int tile, int nthreads);
+              int tile);
+
+    bool enabled() const { return enabled_; }
+
+    /// The statistics open() reads of the tiles of band `band` (rows band·tile to
+    /// (band + 1)·tile): a pass over their positions and normals, for the caller to make
+    /// while they are in cache (compute() makes it right after packing those rows for
+    /// the depth tests). Bands may be gathered concurrently.
+    void gather_band(int band);
 
     /// True when every sample of every foreground pixel of `t` is open (the rule of
     /// tile_skip.cpp). Pure function of the frame and settings: thread-count independent.
