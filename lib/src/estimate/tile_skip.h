@@ -29,12 +29,10 @@ public:
     /// Decides whether the shortcut can apply under these settings at all (it cannot with
     /// ray-cast visibility, an orthographic camera or a zero bias — see tile_skip.cpp),
     /// and remembers what the open result is. `tile` is the tile size of compute()'s loop.
-    /// Then, when enabled(), gather_band() must be called for every band of tiles before
-    /// the first open().
+    /// Then gather_band() must be called for every band of tiles before the first open()
+    /// (it does nothing where the shortcut cannot apply).
     void init(const Frame& frame, const Settings& s, const Environment& env, bool want_direct, bool ray_visibility,
               int tile);
-
-    bool enabled() const { return enabled_; }
 
     /// The statistics open() reads of the tiles of band `band` (rows band·tile to
     /// (band + 1)·tile): a pass over their positions and normals, for the caller to make
