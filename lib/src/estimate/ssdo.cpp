@@ -879,7 +879,7 @@ void project_chunk(const Context& cx, const PixelState& ps, Chunk& c)
 // the defaults, and the look-ups land all over it.
 inline std::uint64_t occluded_directions(const Chunk& c) { return low_bits(c.j1 - c.j0) & ~c.open; }
 
-inline void tap_occluded_directions(const Context& cx, const PixelState& ps, Chunk& c)
+inline void tap_occluded_directions(const Context& cx, Chunk& c)
 {
     if (!cx.env_table)
         return;
@@ -896,7 +896,7 @@ inline void tap_occluded_directions(const Context& cx, const PixelState& ps, Chu
 // and EnvTable::tap's operations per lane: the same bits. A group of eight with no
 // occluded direction is passed over (most are, as most directions are open); of the
 // others only the occluded directions' taps are kept and prefetched (and read).
-SSDO_TARGET_AVX2 void tap_occluded_directions_avx2(const Context& cx, const PixelState& ps, Chunk& c)
+SSDO_TARGET_AVX2 void tap_occluded_directions_avx2(const Context& cx, Chunk& c)
 {
     const std::uint64_t occ = occluded_directions(c);
     if (!cx.env_table || !occ)
@@ -1006,7 +1006,7 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
         ps.tests += std::uint64_t(K) * std::uint64_t(__builtin_popcountll(open));
         c.open = open;
 #if SSDO_AVX2
-        tap_occluded_directions_avx2(cx, ps, c);
+        tap_occluded_directions_avx2(cx, c);
 #endif
         return;
     }
@@ -1027,7 +1027,7 @@ void test_chunk(const Context& cx, PixelState& ps, Chunk& c)
         if (cx.senders)
             __builtin_prefetch(&cx.senders[size_t(j)]);
     }
-    tap_occluded_directions(cx, ps, c);
+    tap_occluded_directions(cx, c);
 }
 
 // Stage 3: what each direction found, added in direction order.
