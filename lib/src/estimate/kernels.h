@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 // Which kernels compute() runs (estimate/ssdo.cpp's depth tests, filter/blur.cpp's rows):
-// the AVX2 ones when the CPU has AVX2, else the SSE2 ones. Both give the same bits; this switch exists so that the
-// tests can prove it (ssdo_test.cpp).
+// the AVX2 ones when the CPU has AVX2, else the SSE2 ones. Both give the same bits; this
+// switch exists so that the tests can prove it (ssdo_test.cpp, blur_test.cpp).
 
 // What the build can compile: SSE2 (baseline x86-64) and AVX2 kernels beside them, chosen
 // at run time (the library is built for plain x86-64): GCC and Clang compile functions

@@ -10,7 +10,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <tuple>
 #include <type_traits>
 
 namespace ssdo {
@@ -175,7 +174,15 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
     outs.reserve(todo.size());
     for (const BlurLayer& l : todo)
         outs.push_back(*l.buf);
+    // The row kernels, chosen once: AVX2 ones when the CPU has them, else SSE2; channel
+    // sums masked or not by the tile's values (below).
     const bool wide = SSDO_AVX2 && detail::wide_kernels_active();
+    auto weights = weights_row;
+    auto channel_masked = channel_row<true>, channel_unmasked = channel_row<false>;
+#if SSDO_AVX2
+    if (wide)
+        weights = weights_row_avx2, channel_masked = channel_row_avx2<true>, channel_unmasked = channel_row_avx2<false>;
+#endif
     parallel_for_tiles(W, H, kTile, nthreads, [&](const Tile& t) {
         bool any = false;
         for (int y = t.y0; y < t.y1 && !any; ++y)
@@ -237,7 +244,8 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 c += ch;
             }
         }
-        const bool nonfinite = bad != 0;  // some value in the planes is NaN or ±inf (channel_row)
+        // The masked sums where some value in the planes is NaN or ±inf (channel_row).
+        const auto channel = bad != 0 ? channel_masked : channel_unmasked;
         // The window's offsets in window order (dy, then dx): their plane shifts, and per
         // offset and centre (a row, padded to whole lanes) the weight and its mask, both 0
         // where the neighbour does not count.
@@ -266,15 +274,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
             const RowGeometry centre = geometry_at(c0);
             for (int m = 0; m < window; ++m) {
                 const RowGeometry k = geometry_at(size_t(std::ptrdiff_t(c0) + shift[size_t(m)]));
-                float* w = &wk[size_t(m) * row];
-                std::int32_t* mask = &mk[size_t(m) * row];
-#if SSDO_AVX2
-                if (wide) {
-                    weights_row_avx2(centre, k, nl, depth_tolerance, w, mask, wsum.data());
-                    continue;
-                }
-#endif
-                weights_row(centre, k, nl, depth_tolerance, w, mask, wsum.data());
+                weights(centre, k, nl, depth_tolerance, &wk[size_t(m) * row], &mk[size_t(m) * row], wsum.data());
             }
             // Each channel: Σ / wsum, kept where the centre is valid and something
             // weighs (else the copy's value stays).
@@ -283,15 +283,8 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 const size_t ch = size_t(todo[li].channels);
                 float* dst = outs[li].data() + (size_t(y) * size_t(W) + size_t(t.x0)) * ch;
                 for (size_t cc = 0; cc < ch; ++cc, ++c) {
-                    const float* v = &p.values[c * ps + c0];
-                    const auto args = std::make_tuple(v, shift.data(), window, wk.data(), mk.data(), row,
-                                                      wsum.data(), nl, q.data());
-#if SSDO_AVX2
-                    if (wide)
-                        std::apply(nonfinite ? channel_row_avx2<true> : channel_row_avx2<false>, args);
-                    else
-#endif
-                        std::apply(nonfinite ? channel_row<true> : channel_row<false>, args);
+                    channel(&p.values[c * ps + c0], shift.data(), window, wk.data(), mk.data(), row, wsum.data(), nl,
+                            q.data());
                     for (int i = 0; i < n; ++i)
                         if (cin[i] != 0.0f && wsum[size_t(i)] > 0)
                             dst[size_t(i) * ch + cc] = q[size_t(i)];
