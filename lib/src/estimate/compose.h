@@ -9,9 +9,22 @@
 #include "core/clamp.h"
 #include "core/parallel.h"
 
+#include <glm/glm.hpp>
+
+#include <cmath>
 #include <vector>
 
 namespace ssdo::detail {
+
+/// Bent normal i of `bent` (3 floats a pixel) made unit again after the blur, or 0 where
+/// it has no direction (zero, NaN or inf length): SSDO_bent's rule in every estimator.
+inline void normalize_bent(std::vector<float>& bent, size_t i)
+{
+    glm::vec3 b(bent[3 * i], bent[3 * i + 1], bent[3 * i + 2]);
+    const float l = glm::length(b);
+    b = (std::isfinite(l) && l > 1e-12f) ? b / l : glm::vec3(0.0f);
+    bent[3 * i] = b.x, bent[3 * i + 1] = b.y, bent[3 * i + 2] = b.z;
+}
 
 /// Albedo × (direct + indirect) per foreground pixel, plus `frame.direct` when
 /// `include_direct` (and the frame has it); an empty light layer counts as zero. Empty

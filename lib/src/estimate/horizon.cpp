@@ -456,17 +456,14 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
 
     if (s.blur && (cx.M > 1 || s.blur_radius > 0)) {
         int radius = s.blur_radius > 0 ? s.blur_radius : std::max(1, cx.M / 2);
-        geometry_blur(ao, 1, frame, radius, s.blur_depth_tolerance, nthreads);
-        geometry_blur(bent, 3, frame, radius, s.blur_depth_tolerance, nthreads);
+        // One pass for both layers (the weights are the geometry's; each gets the bits
+        // a blur of it alone gives; an empty bent layer is passed over).
+        geometry_blur({{&ao, 1}, {&bent, 3}}, frame, radius, s.blur_depth_tolerance, nthreads);
     }
     for (size_t i = 0; i < n; ++i)
         ao[i] = frame.valid[i] ? detail::clamp_finite(ao[i], 0.0f, 1.0f) : 1.0f;
-    for (size_t i = 0; i < bent.size() / 3; ++i) {
-        glm::vec3 b(bent[3 * i], bent[3 * i + 1], bent[3 * i + 2]);
-        float l = glm::length(b);
-        b = (std::isfinite(l) && l > 1e-12f) ? b / l : glm::vec3(0.0f);
-        bent[3 * i] = b.x, bent[3 * i + 1] = b.y, bent[3 * i + 2] = b.z;
-    }
+    for (size_t i = 0; i < bent.size() / 3; ++i)
+        detail::normalize_bent(bent, i);
 
     std::uint64_t lookups = 0;
     std::vector<float> direct;

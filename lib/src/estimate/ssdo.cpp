@@ -1389,12 +1389,8 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                 for (size_t k = 3 * i0; k < 3 * i1; ++k)
                     (*buf)[k] = clamp_finite((*buf)[k], 0.0f, kMaxLight);
         if (!bent.empty())
-            for (size_t i = i0; i < i1; ++i) {
-                glm::vec3 b(bent[3 * i], bent[3 * i + 1], bent[3 * i + 2]);
-                float l = glm::length(b);
-                b = (std::isfinite(l) && l > 1e-12f) ? b / l : glm::vec3(0.0f);
-                bent[3 * i] = b.x, bent[3 * i + 1] = b.y, bent[3 * i + 2] = b.z;
-            }
+            for (size_t i = i0; i < i1; ++i)
+                detail::normalize_bent(bent, i);
     });
 
     Result r;
