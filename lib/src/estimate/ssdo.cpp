@@ -1362,42 +1362,50 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     // A constant environment's direct light is AO · L (the blur is linear, so blurring
     // AO · L is AO's blur times L): made from the blurred AO (in the compose loop below,
     // before AO's clamp), one blur fewer.
-    if (cx.want_direct && cx.env_constant)
+    const bool direct_from_ao = cx.want_direct && cx.env_constant;
+    if (direct_from_ao)
         direct.assign(3 * n, 0.0f);
+    std::vector<float> beauty;
+    if ((cx.want_direct || cx.want_indirect) && !frame.albedo.empty())
+        beauty.assign(3 * n, 0.0f);
 
     // Compose: clamp to the layers' ranges (finite, AO in [0,1], light ≥ 0), bent
     // normals renormalised after the blur, beauty from albedo. Pixel by pixel, so rows
-    // in parallel give the same bits.
+    // in parallel give the same bits; row by row, so the beauty reads the light layers'
+    // rows while they are in cache (one pass over memory instead of two).
     const bool multibounce = s.multibounce && !frame.albedo.empty();
     parallel_for(H, nthreads, [&](int y0, int y1) {
-        const size_t i0 = size_t(y0) * size_t(W), i1 = size_t(y1) * size_t(W);
-        if (cx.want_direct && cx.env_constant)
-            for (size_t i = i0; i < i1; ++i)
-                if (frame.valid[i])
-                    for (int c = 0; c < 3; ++c)
-                        direct[3 * i + size_t(c)] = ao[i] * cx.env_mean[c];
-        for (size_t i = i0; i < i1; ++i) {
-            float a = clamp_finite(ao[i], 0.0f, 1.0f);
-            if (multibounce && frame.valid[i]) {
-                float rho = (frame.albedo[3 * i] + frame.albedo[3 * i + 1] + frame.albedo[3 * i + 2]) / 3.0f;
-                a = multibounce_ao(a, rho);
+        for (int y = y0; y < y1; ++y) {
+            const size_t i0 = size_t(y) * size_t(W), i1 = i0 + size_t(W);
+            if (direct_from_ao)  // clamped as it is made (background: 0)
+                for (size_t i = i0; i < i1; ++i)
+                    if (frame.valid[i])
+                        for (int c = 0; c < 3; ++c)
+                            direct[3 * i + size_t(c)] = clamp_finite(ao[i] * cx.env_mean[c], 0.0f, kMaxLight);
+            for (size_t i = i0; i < i1; ++i) {
+                float a = clamp_finite(ao[i], 0.0f, 1.0f);
+                if (multibounce && frame.valid[i]) {
+                    float rho = (frame.albedo[3 * i] + frame.albedo[3 * i + 1] + frame.albedo[3 * i + 2]) / 3.0f;
+                    a = multibounce_ao(a, rho);
+                }
+                ao[i] = a;
             }
-            ao[i] = a;
+            for (auto* buf : {direct_from_ao ? nullptr : &direct, &indirect})
+                if (buf && !buf->empty())
+                    for (size_t k = 3 * i0; k < 3 * i1; ++k)
+                        (*buf)[k] = clamp_finite((*buf)[k], 0.0f, kMaxLight);
+            if (!bent.empty())
+                for (size_t i = i0; i < i1; ++i)
+                    detail::normalize_bent(bent, i);
+            if (!beauty.empty())
+                detail::compose_beauty_pixels(frame, direct, indirect, s.beauty_include_direct, beauty.data(), i0, i1);
         }
-        for (auto* buf : {&direct, &indirect})
-            if (!buf->empty())
-                for (size_t k = 3 * i0; k < 3 * i1; ++k)
-                    (*buf)[k] = clamp_finite((*buf)[k], 0.0f, kMaxLight);
-        if (!bent.empty())
-            for (size_t i = i0; i < i1; ++i)
-                detail::normalize_bent(bent, i);
     });
 
     Result r;
     r.width = W;
     r.height = H;
-    if (cx.want_direct || cx.want_indirect)
-        r.beauty = detail::compose_beauty(frame, direct, indirect, s.beauty_include_direct, nthreads);
+    r.beauty = std::move(beauty);
     if (cx.want_ao)
         r.ao = std::move(ao);
     r.direct = std::move(direct);
