@@ -62,94 +62,145 @@ struct RowGeometry {
     const float *az, *nx, *ny, *nz, *in;
 };
 
-// One window offset's weights for a row of centres (c: the centres' planes, k: the
-// neighbours', shifted): per centre the weight and its mask, both 0 where the neighbour
-// does not count, and the weight added to the centre's sum. nl is a multiple of the lanes.
-void weights_row(const RowGeometry& c, const RowGeometry& k, int nl, float depth_tolerance, float* w,
-                 std::int32_t* mask, float* wsum)
+// The window's weights for a row of centres, centre by centre (a lane group at a time):
+// the centres' geometry is loaded once and each offset's neighbours are its planes
+// shifted (shift[m]); per offset the weight, and with StoreMask its mask (only the
+// masked channel sums read them), both 0 where the neighbour does not count, `row`
+// apart; wsum gets the weights' sum, added in window order. nl is a multiple of the
+// lanes.
+template <bool StoreMask>
+void weights_window(const RowGeometry& c, const std::ptrdiff_t* shift, int window, int nl, float depth_tolerance,
+                    float* wk, std::int32_t* mk, size_t row, float* wsum)
 {
     const F4 gate = {kCosGate, kCosGate, kCosGate, kCosGate}, tol = F4{1, 1, 1, 1} * depth_tolerance;
     for (int i = 0; i < nl; i += 4) {
-        const F4 cs = load<F4>(c.nx + i) * load<F4>(k.nx + i) + load<F4>(c.ny + i) * load<F4>(k.ny + i) +
-                      load<F4>(c.nz + i) * load<F4>(k.nz + i);
-        const F4 c2 = cs * cs, c4 = c2 * c2, w8 = c4 * c4;
-        // Comparisons that are false for NaN: a NaN depth or cosine counts (its NaN weight
-        // then leaves the centre as it is).
-        const F4 zc = load<F4>(c.az + i);
-        const I4 counts = (load<F4>(k.in + i) != 0.0f) & ~(abs4(load<F4>(k.az + i) - zc) > tol * zc) & ~(cs < gate);
-        const F4 wv = (F4)((I4)w8 & counts);
-        store(w + i, wv);
-        store(mask + i, counts);
-        store(wsum + i, load<F4>(wsum + i) + wv);
+        const F4 cx = load<F4>(c.nx + i), cy = load<F4>(c.ny + i), cz = load<F4>(c.nz + i), zc = load<F4>(c.az + i);
+        F4 ws = {0, 0, 0, 0};
+        for (int m = 0; m < window; ++m) {
+            const std::ptrdiff_t k = shift[m] + i;
+            const F4 cs = cx * load<F4>(c.nx + k) + cy * load<F4>(c.ny + k) + cz * load<F4>(c.nz + k);
+            const F4 c2 = cs * cs, c4 = c2 * c2, w8 = c4 * c4;
+            // Comparisons that are false for NaN: a NaN depth or cosine counts (its NaN
+            // weight then leaves the centre as it is).
+            const I4 counts = (load<F4>(c.in + k) != 0.0f) & ~(abs4(load<F4>(c.az + k) - zc) > tol * zc) & ~(cs < gate);
+            const F4 wv = (F4)((I4)w8 & counts);
+            const size_t o = size_t(m) * row + size_t(i);
+            store(wk + o, wv);
+            if constexpr (StoreMask)
+                store(mk + o, counts);
+            ws = ws + wv;
+        }
+        store(wsum + i, ws);
     }
 }
 
-// One channel over a row of centres: q = (Σ over the window, in its order, of w·v where
-// the neighbour counts) / wsum. v: the channel's plane at the row's first centre; wk, mk:
-// weights_row's output for each offset, `row` apart.
-//
+// One channel over G lane groups of centres from centre i: q = (Σ over the window, in
+// its order, of w·v where the neighbour counts) / wsum. G groups at once keep G sums in
+// flight (one alone waits on each addition's latency); each lane's sum is the same.
 // Masked: a neighbour that does not count adds +0 (a select), because its value may be
 // NaN or ±inf. Unmasked, for planes whose values are all finite: it adds w·v with w = +0,
 // which is ±0 and leaves the sum's bits as they were (a sum is never −0: see the caller),
 // so both give the same bits there, and the unmasked loop reads no masks.
-template <bool Masked>
-void channel_row(const float* v, const std::ptrdiff_t* shift, int window, const float* wk, const std::int32_t* mk,
-                 size_t row, const float* wsum, int nl, float* q)
+template <bool Masked, int G>
+inline void channel_groups(const float* v, const std::ptrdiff_t* shift, int window, const float* wk,
+                           const std::int32_t* mk, size_t row, const float* wsum, int i, float* q)
 {
-    for (int i = 0; i < nl; i += 4) {
-        F4 a = {0, 0, 0, 0};
-        for (int m = 0; m < window; ++m) {
-            const size_t o = size_t(m) * row + size_t(i);
-            const F4 p = load<F4>(wk + o) * load<F4>(v + shift[m] + i);
+    F4 a[G];
+    for (int g = 0; g < G; ++g)
+        a[g] = F4{0, 0, 0, 0};
+    for (int m = 0; m < window; ++m) {
+        const size_t o = size_t(m) * row + size_t(i);
+        const float* vm = v + shift[m] + i;
+        for (int g = 0; g < G; ++g) {
+            const F4 p = load<F4>(wk + o + size_t(4 * g)) * load<F4>(vm + 4 * g);
             if constexpr (Masked)
-                a += (F4)((I4)p & load<I4>(mk + o));
+                a[g] += (F4)((I4)p & load<I4>(mk + o + size_t(4 * g)));
             else
-                a += p;
+                a[g] += p;
         }
-        store(q + i, a / load<F4>(wsum + i));
     }
+    for (int g = 0; g < G; ++g)
+        store(q + i + 4 * g, a[g] / load<F4>(wsum + i + 4 * g));
+}
+
+// channel_groups over a row of nl centres (a multiple of the lanes): v is the channel's
+// plane at the row's first centre; wk, mk: the weights and masks of each offset.
+template <bool Masked>
+void channel_window(const float* v, const std::ptrdiff_t* shift, int window, const float* wk, const std::int32_t* mk,
+                    size_t row, const float* wsum, int nl, float* q)
+{
+    int i = 0;
+    for (; i + 16 <= nl; i += 16)
+        channel_groups<Masked, 4>(v, shift, window, wk, mk, row, wsum, i, q);
+    for (; i < nl; i += 4)
+        channel_groups<Masked, 1>(v, shift, window, wk, mk, row, wsum, i, q);
 }
 
 #if SSDO_AVX2
-// weights_row and channel_row, eight centres at a time.
-SSDO_TARGET_AVX2 void weights_row_avx2(const RowGeometry& c, const RowGeometry& k, int nl, float depth_tolerance,
-                                       float* w, std::int32_t* mask, float* wsum)
+// weights_window and channel_window, eight centres a lane group.
+template <bool StoreMask>
+SSDO_TARGET_AVX2 void weights_window_avx2(const RowGeometry& c, const std::ptrdiff_t* shift, int window, int nl,
+                                          float depth_tolerance, float* wk, std::int32_t* mk, size_t row, float* wsum)
 {
     const __m256 gate = _mm256_set1_ps(kCosGate), tol = _mm256_set1_ps(depth_tolerance), zero = _mm256_setzero_ps();
     const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     for (int i = 0; i < nl; i += 8) {
-        const __m256 cs = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(c.nx + i), _mm256_loadu_ps(k.nx + i)),
-                                                      _mm256_mul_ps(_mm256_loadu_ps(c.ny + i), _mm256_loadu_ps(k.ny + i))),
-                                        _mm256_mul_ps(_mm256_loadu_ps(c.nz + i), _mm256_loadu_ps(k.nz + i)));
-        const __m256 c2 = _mm256_mul_ps(cs, cs), c4 = _mm256_mul_ps(c2, c2), w8 = _mm256_mul_ps(c4, c4);
-        const __m256 zc = _mm256_loadu_ps(c.az + i);
-        const __m256 far = _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(k.az + i), zc), abs_mask),
-                                         _mm256_mul_ps(tol, zc), _CMP_GT_OQ);
-        const __m256 tilted = _mm256_cmp_ps(cs, gate, _CMP_LT_OQ);
-        const __m256 in = _mm256_cmp_ps(_mm256_loadu_ps(k.in + i), zero, _CMP_NEQ_UQ);
-        const __m256 counts = _mm256_andnot_ps(tilted, _mm256_andnot_ps(far, in));
-        const __m256 wv = _mm256_and_ps(w8, counts);
-        _mm256_storeu_ps(w + i, wv);
-        _mm256_storeu_ps(reinterpret_cast<float*>(mask + i), counts);
-        _mm256_storeu_ps(wsum + i, _mm256_add_ps(_mm256_loadu_ps(wsum + i), wv));
+        const __m256 cx = _mm256_loadu_ps(c.nx + i), cy = _mm256_loadu_ps(c.ny + i), cz = _mm256_loadu_ps(c.nz + i);
+        const __m256 zc = _mm256_loadu_ps(c.az + i), tz = _mm256_mul_ps(tol, zc);
+        __m256 ws = zero;
+        for (int m = 0; m < window; ++m) {
+            const std::ptrdiff_t k = shift[m] + i;
+            const __m256 cs = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(cx, _mm256_loadu_ps(c.nx + k)),
+                                                          _mm256_mul_ps(cy, _mm256_loadu_ps(c.ny + k))),
+                                            _mm256_mul_ps(cz, _mm256_loadu_ps(c.nz + k)));
+            const __m256 c2 = _mm256_mul_ps(cs, cs), c4 = _mm256_mul_ps(c2, c2), w8 = _mm256_mul_ps(c4, c4);
+            const __m256 far =
+                _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(c.az + k), zc), abs_mask), tz, _CMP_GT_OQ);
+            const __m256 tilted = _mm256_cmp_ps(cs, gate, _CMP_LT_OQ);
+            const __m256 in = _mm256_cmp_ps(_mm256_loadu_ps(c.in + k), zero, _CMP_NEQ_UQ);
+            const __m256 counts = _mm256_andnot_ps(tilted, _mm256_andnot_ps(far, in));
+            const __m256 wv = _mm256_and_ps(w8, counts);
+            const size_t o = size_t(m) * row + size_t(i);
+            _mm256_storeu_ps(wk + o, wv);
+            if constexpr (StoreMask)
+                _mm256_storeu_ps(reinterpret_cast<float*>(mk + o), counts);
+            ws = _mm256_add_ps(ws, wv);
+        }
+        _mm256_storeu_ps(wsum + i, ws);
     }
 }
 
-template <bool Masked>
-SSDO_TARGET_AVX2 void channel_row_avx2(const float* v, const std::ptrdiff_t* shift, int window, const float* wk,
-                                       const std::int32_t* mk, size_t row, const float* wsum, int nl, float* q)
+template <bool Masked, int G>
+SSDO_TARGET_AVX2 inline void channel_groups_avx2(const float* v, const std::ptrdiff_t* shift, int window,
+                                                 const float* wk, const std::int32_t* mk, size_t row,
+                                                 const float* wsum, int i, float* q)
 {
-    for (int i = 0; i < nl; i += 8) {
-        __m256 a = _mm256_setzero_ps();
-        for (int m = 0; m < window; ++m) {
-            const size_t o = size_t(m) * row + size_t(i);
-            __m256 p = _mm256_mul_ps(_mm256_loadu_ps(wk + o), _mm256_loadu_ps(v + shift[m] + i));
+    __m256 a[G];
+    for (int g = 0; g < G; ++g)
+        a[g] = _mm256_setzero_ps();
+    for (int m = 0; m < window; ++m) {
+        const size_t o = size_t(m) * row + size_t(i);
+        const float* vm = v + shift[m] + i;
+        for (int g = 0; g < G; ++g) {
+            __m256 p = _mm256_mul_ps(_mm256_loadu_ps(wk + o + size_t(8 * g)), _mm256_loadu_ps(vm + 8 * g));
             if constexpr (Masked)
-                p = _mm256_and_ps(p, _mm256_loadu_ps(reinterpret_cast<const float*>(mk + o)));
-            a = _mm256_add_ps(a, p);
+                p = _mm256_and_ps(p, _mm256_loadu_ps(reinterpret_cast<const float*>(mk + o + size_t(8 * g))));
+            a[g] = _mm256_add_ps(a[g], p);
         }
-        _mm256_storeu_ps(q + i, _mm256_div_ps(a, _mm256_loadu_ps(wsum + i)));
     }
+    for (int g = 0; g < G; ++g)
+        _mm256_storeu_ps(q + i + 8 * g, _mm256_div_ps(a[g], _mm256_loadu_ps(wsum + i + 8 * g)));
+}
+
+template <bool Masked>
+SSDO_TARGET_AVX2 void channel_window_avx2(const float* v, const std::ptrdiff_t* shift, int window, const float* wk,
+                                          const std::int32_t* mk, size_t row, const float* wsum, int nl, float* q)
+{
+    int i = 0;
+    for (; i + 32 <= nl; i += 32)
+        channel_groups_avx2<Masked, 4>(v, shift, window, wk, mk, row, wsum, i, q);
+    for (; i < nl; i += 8)
+        channel_groups_avx2<Masked, 1>(v, shift, window, wk, mk, row, wsum, i, q);
 }
 #endif
 
@@ -174,14 +225,15 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
     outs.reserve(todo.size());
     for (const BlurLayer& l : todo)
         outs.push_back(*l.buf);
-    // The row kernels, chosen once: AVX2 ones when the CPU has them, else SSE2; channel
-    // sums masked or not by the tile's values (below).
+    // The row kernels, chosen once: AVX2 ones when the CPU has them, else SSE2; masked
+    // or not by the tile's values (below).
     const bool wide = SSDO_AVX2 && detail::wide_kernels_active();
-    auto weights = weights_row;
-    auto channel_masked = channel_row<true>, channel_unmasked = channel_row<false>;
+    auto weights_masked = weights_window<true>, weights_unmasked = weights_window<false>;
+    auto channel_masked = channel_window<true>, channel_unmasked = channel_window<false>;
 #if SSDO_AVX2
     if (wide)
-        weights = weights_row_avx2, channel_masked = channel_row_avx2<true>, channel_unmasked = channel_row_avx2<false>;
+        weights_masked = weights_window_avx2<true>, weights_unmasked = weights_window_avx2<false>,
+        channel_masked = channel_window_avx2<true>, channel_unmasked = channel_window_avx2<false>;
 #endif
     parallel_for_tiles(W, H, kTile, nthreads, [&](const Tile& t) {
         bool any = false;
@@ -244,7 +296,9 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 c += ch;
             }
         }
-        // The masked sums where some value in the planes is NaN or ±inf (channel_row).
+        // The masked sums where some value in the planes is NaN or ±inf (channel_groups);
+        // only they read the masks, so only then are the masks stored.
+        const auto weights = bad != 0 ? weights_masked : weights_unmasked;
         const auto channel = bad != 0 ? channel_masked : channel_unmasked;
         // The window's offsets in window order (dy, then dx): their plane shifts, and per
         // offset and centre (a row, padded to whole lanes) the weight and its mask, both 0
@@ -257,7 +311,6 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
         const size_t row = size_t(nl);
         std::vector<float> wk(size_t(window) * row), wsum(row), q(row);
         std::vector<std::int32_t> mk(size_t(window) * row);
-        auto geometry_at = [&](size_t l) { return RowGeometry{&p.az[l], &p.nx[l], &p.ny[l], &p.nz[l], &p.in[l]}; };
         for (int y = t.y0; y < t.y1; ++y) {
             const size_t c0 = p.at(t.x0, y);
             const float* cin = &p.in[c0];
@@ -270,12 +323,8 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
             // definition (blur.h) takes them in. A neighbour that does not count adds +0,
             // which leaves a sum as it was: no sum is ever −0 (they start at +0, and
             // x + (−x) is +0), and NaN and ±inf stay themselves.
-            std::fill(wsum.begin(), wsum.end(), 0.0f);
-            const RowGeometry centre = geometry_at(c0);
-            for (int m = 0; m < window; ++m) {
-                const RowGeometry k = geometry_at(size_t(std::ptrdiff_t(c0) + shift[size_t(m)]));
-                weights(centre, k, nl, depth_tolerance, &wk[size_t(m) * row], &mk[size_t(m) * row], wsum.data());
-            }
+            const RowGeometry centre{&p.az[c0], &p.nx[c0], &p.ny[c0], &p.nz[c0], &p.in[c0]};
+            weights(centre, shift.data(), window, nl, depth_tolerance, wk.data(), mk.data(), row, wsum.data());
             // Each channel: Σ / wsum, kept where the centre is valid and something
             // weighs (else the copy's value stays).
             size_t c = 0;
