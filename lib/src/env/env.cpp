@@ -10,7 +10,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <exception>
+#include <memory>
 #include <mutex>
 
 namespace ssdo {
@@ -45,6 +47,10 @@ struct Environment::Impl {
     // Environment stays immutable and thread-safe to its users.
     mutable std::once_flag irradiance_once;
     mutable detail::IrradianceTable irradiance;
+    // The last pre-filtered table built (EnvCache::table) and its solid angle.
+    mutable std::mutex table_mutex;
+    mutable std::shared_ptr<const detail::EnvTable> table;
+    mutable float table_solid_angle = 0;
 
     // Bilinear look-up at (u, v) ∈ [0, 1]²: longitude wraps, latitude clamps. u, v come
     // from lookup() in range, so the wrap is one compare each (no integer division).
@@ -249,6 +255,21 @@ const IrradianceTable& EnvCache::irradiance(const Environment& env, int nthreads
     const Environment::Impl& m = *env.impl_;
     std::call_once(m.irradiance_once, [&] { m.irradiance.build(env, IrradianceTable::kFaceResolution, nthreads); });
     return m.irradiance;
+}
+
+std::shared_ptr<const EnvTable> EnvCache::table(const Environment& env, float solid_angle, int nthreads)
+{
+    const Environment::Impl& m = *env.impl_;
+    // Built under the lock: a second caller with the same solid angle waits for the table
+    // instead of building its own copy.
+    std::lock_guard<std::mutex> lock(m.table_mutex);
+    if (!m.table || std::memcmp(&m.table_solid_angle, &solid_angle, sizeof solid_angle) != 0) {
+        auto t = std::make_shared<EnvTable>();
+        t->build(env, solid_angle, nthreads);
+        m.table = std::move(t);
+        m.table_solid_angle = solid_angle;
+    }
+    return m.table;
 }
 
 }  // namespace detail

@@ -27,6 +27,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
+#include <memory>
 #include <vector>
 
 namespace ssdo::detail {
@@ -301,14 +302,22 @@ private:
     std::vector<float> rgb_;
 };
 
-/// What compute() derives from an environment map once and keeps with it (the
-/// Environment's shared, immutable state; thread-safe): its irradiance table, the same for
-/// every frame and every setting, so a sequence builds it once.
+/// What compute() derives from an environment map and keeps with it (the Environment's
+/// shared state, thread-safe; the Environment stays immutable to its users): its
+/// irradiance table, the same for every frame and every setting, and its table
+/// pre-filtered to the last solid angle asked for, so a sequence (one setting) builds
+/// each once instead of once a frame.
 struct EnvCache {
     /// The map's IrradianceTable at IrradianceTable::kFaceResolution, built on the
     /// first call with `nthreads` (the bits do not depend on it). Empty for a constant
     /// environment.
     static const IrradianceTable& irradiance(const Environment& env, int nthreads);
+
+    /// The map's EnvTable at `solid_angle`: the one kept when it was built for the same
+    /// solid angle (to the bit), else built now with `nthreads` (the bits do not depend
+    /// on it) and kept instead. The table a caller holds stays valid whatever later
+    /// calls keep. Empty for a constant environment.
+    static std::shared_ptr<const EnvTable> table(const Environment& env, float solid_angle, int nthreads);
 };
 
 }  // namespace ssdo::detail

@@ -160,3 +160,34 @@ TEST(Environment, IrradianceTableIsTheCosineWeightedMean)
     none.build(Environment::constant(1, 1, 1), detail::IrradianceTable::kFaceResolution, 0);
     EXPECT_TRUE(none.empty());
 }
+
+// The pre-filtered table compute() takes from the environment (EnvCache::table) is the
+// table built for that solid angle, to the bit, whichever solid angles were asked for
+// before it; a table a caller holds outlives the cache's next entry; copies of an
+// Environment share one cache.
+TEST(Environment, CachedTableIsTheTableOfItsSolidAngle)
+{
+    const Environment e = uv_map(Environment::Up::Y);
+    auto fresh = [&](float sa) {
+        detail::EnvTable t;
+        t.build(e, sa, 1);
+        return std::vector<float>(t.data(), t.data() + size_t(t.stride()) * size_t(t.stride()) * 3);
+    };
+    auto bits_of = [](const detail::EnvTable& t) {
+        return std::vector<float>(t.data(), t.data() + size_t(t.stride()) * size_t(t.stride()) * 3);
+    };
+    const float a = 0.02f, b = 0.1f;
+    const auto first = detail::EnvCache::table(e, a, 0);
+    ASSERT_TRUE(first && !first->empty());
+    EXPECT_EQ(detail::EnvCache::table(e, a, 2).get(), first.get()) << "the same solid angle: the kept table";
+    const Environment copy = e;
+    EXPECT_EQ(detail::EnvCache::table(copy, a, 0).get(), first.get()) << "a copy shares the cache";
+    const auto other = detail::EnvCache::table(e, b, 0);
+    EXPECT_NE(other.get(), first.get());
+    EXPECT_NE(other->resolution(), first->resolution()) << "b's cone is wider: a coarser table";
+    EXPECT_TRUE(bits_of(*other) == fresh(b));
+    EXPECT_TRUE(bits_of(*first) == fresh(a)) << "held past the cache's next entry, unchanged";
+    const auto again = detail::EnvCache::table(e, a, 0);
+    EXPECT_TRUE(bits_of(*again) == fresh(a)) << "rebuilt for a after b";
+    EXPECT_TRUE(detail::EnvCache::table(Environment::constant(1, 1, 1), a, 0)->empty());
+}

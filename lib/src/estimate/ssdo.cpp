@@ -1213,13 +1213,13 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.width_f = float(frame.width), cx.height_f = float(frame.height);
     cx.rays = occluders ? &rays : nullptr;
     cx.wide = detail::wide_kernels_active();
-    // The environment pre-filtered to that solid angle, as a table (env_table.h).
-    // The map's cosine-weighted mean about each normal is kept with the environment
-    // (built by the first call that needs it).
-    detail::EnvTable env_table;
+    // The environment pre-filtered to that solid angle, as a table (env_table.h), and the
+    // map's cosine-weighted mean about each normal: both kept with the environment
+    // (EnvCache), so the frames of a sequence build them once.
+    std::shared_ptr<const detail::EnvTable> env_table;
     if (cx.want_direct && !cx.env_constant) {
-        env_table.build(env, cx.env_solid_angle, nthreads);
-        cx.env_table = &env_table;
+        env_table = detail::EnvCache::table(env, cx.env_solid_angle, nthreads);
+        cx.env_table = env_table.get();
         cx.irradiance = &detail::EnvCache::irradiance(env, nthreads);
     }
     {
