@@ -77,7 +77,38 @@ READ_LIST=$(awk 'BEGIN {part = "^ *part [0-9]+( [(]\"[^\"]*\"[)])?: *"}
                  on {exit} END {print l}' "$OUT/explain.txt")
 [[ -n $READ_LIST ]] || { echo "end_to_end.sh: ssdo --explain did not list the channels read:" >&2; cat "$OUT/explain.txt" >&2; exit 1; }
 NREAD=$(echo "$READ_LIST" | tr ',' '\n' | grep -c .)
-say "channels ssdo's plan reads: $NREAD ($READ_LIST)"
+# The bytes a pixel of the channels read and of all channels, each at the file's own type
+# (half 2 B, float 4 B: a renderer's half-float AOVs are half the bytes), from the file's
+# parts (OpenImageIO's Python module: Debian's /usr/bin/python3, setup.sh installs it)
+# and explain's "part N: a, b, c" lines.
+read -r PX_READ PX_ALL < <(/usr/bin/python3 - "$IN" "$OUT/explain.txt" <<'PY'
+import re, sys
+import OpenImageIO as oiio
+inp = oiio.ImageInput.open(sys.argv[1])
+if not inp:
+    sys.exit("end_to_end.sh: cannot open " + sys.argv[1])
+parts = []
+while True:
+    spec = inp.spec()
+    sizes = [t.size() for t in spec.channelformats] or [spec.format.size()] * spec.nchannels
+    parts.append(dict(zip(spec.channelnames, sizes)))
+    if not inp.seek_subimage(len(parts), 0):
+        break
+inp.close()
+read, on = 0, False
+for line in open(sys.argv[2]):
+    m = re.match(r' *part ([0-9]+)( [(]"[^"]*"[)])?: *(.*)$', line)
+    if "channels read:" in line:
+        on = True
+    elif on and m:
+        read += sum(parts[int(m.group(1))][c.strip()] for c in m.group(3).split(",") if c.strip())
+    elif on:
+        break
+print(read, sum(sum(p.values()) for p in parts))
+PY
+)
+[[ ${PX_READ:-0} -gt 0 ]] || { echo "end_to_end.sh: could not size the channels read" >&2; exit 1; }
+say "channels ssdo's plan reads: $NREAD, $PX_READ bytes a pixel at the file's types ($READ_LIST)"
 
 # --- end to end, side by side: the commands alternate, RUNS times each. The default
 # output copies the input's parts unchanged after the result part; --single-part
@@ -144,8 +175,8 @@ COMPUTE_1080=""
 if [[ ${W}x${H} != 1920x1080 ]]; then
     COMPUTE_1080=$(awk -v c="$COMPUTE_IDLE" -v w="$W" -v h="$H" 'BEGIN {printf "%.3f", c * 1920 * 1080 / (w * h)}')
 fi
-BYTES_READ=$((NREAD * 4 * W * H))
-BYTES_ALL=$((NCH * 4 * W * H))
+BYTES_READ=$((PX_READ * W * H))
+BYTES_ALL=$((PX_ALL * W * H))
 RSS=$(( $(med ssdo 3) * 1024 ))
 # What the process holds before it reads anything (its shared libraries: OIIO, OCIO,
 # Embree, …): `ssdo --version`'s peak. The working memory is the rest.
@@ -165,7 +196,7 @@ else
 fi
 say "direct over AO (cpu):               constant sky ${DIR_AO}x, env map ${DIR_AO_MAP}x   [<= 1.05x: $(verdict "$DIR_AO" 1.05) / $(verdict "$DIR_AO_MAP" 1.05)]"
 say "bounce over direct (cpu):           constant sky ${BOUNCE_DIR}x, env map ${BOUNCE_DIR_MAP}x   [<= 1.30x: $(verdict "$BOUNCE_DIR" 1.30) / $(verdict "$BOUNCE_DIR_MAP" 1.30)]"
-say "peak memory / bytes of channels read: ${MEM}x (peak RSS $((RSS / 1048576)) MiB − $((RSS0 / 1048576)) MiB of libraries = $(((RSS - RSS0) / 1048576)) MiB, against $NREAD channels × 4 B × ${W}x${H} = $((BYTES_READ / 1048576)) MiB; against all $NCH channels: ${MEM_ALL}x; peak RSS against oiiotool's: ${MEM_OIIO}x)   [<= 2x: $(verdict "$MEM" 2)]"
+say "peak memory / bytes of channels read: ${MEM}x (peak RSS $((RSS / 1048576)) MiB − $((RSS0 / 1048576)) MiB of libraries = $(((RSS - RSS0) / 1048576)) MiB, against $NREAD channels, $PX_READ B a pixel × ${W}x${H} = $((BYTES_READ / 1048576)) MiB; against all $NCH channels: ${MEM_ALL}x; peak RSS against oiiotool's: ${MEM_OIIO}x)   [<= 2x: $(verdict "$MEM" 2)]"
 say "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
 say ""
 say "files and raw timings: $OUT (summary.txt, phases.txt, time.*)"
