@@ -10,7 +10,11 @@
 // 128). Linear cost
 // is a flat ns/sample column; what is not linear shows as the fixed part (the blur,
 // compose and set-up, which scale with pixels but not samples) at few samples.
-// One run prints every row, so the ratios compare like with like on one machine.
+// One run prints every row, so the ratios compare like with like on one machine. Three
+// untimed calls come first: the first calls of a fresh process pay its first touch of
+// memory and threads (without them the first row, 480×270 at 32 samples, read 0.038
+// CPU-s at 3 runs against 0.021 after them, and looked like a fixed per-call cost; one
+// call was not enough, 0.027).
 #include <ssdo/ssdo.h>
 
 #include "bench_clock.h"
@@ -72,6 +76,11 @@ int main(int argc, char** argv)
             std::vector<double> cpu;
             ssdo::Counters cnt;
             ssdo::Result r;
+            for (int k = 0; k < (rows.empty() ? 3 : 0); ++k)  // the warm-up (above)
+                if (!ssdo::compute(r, frame, sky, s, threads)) {
+                    std::fprintf(stderr, "ssdo_bench_scaling: compute failed\n");
+                    return 1;
+                }
             for (int k = 0; k < runs; ++k) {
                 cnt = ssdo::Counters{};
                 const double c0 = process_cpu_s();
