@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -259,16 +260,74 @@ TEST(Estimate, BitIdenticalOnAnyThreadCount)
     EXPECT_EQ(a.indirect, b.indirect);
     EXPECT_EQ(a.direct, c.direct);
     // Under a map: its tables (the pre-filtered map, the cosine-weighted mean) are built in
-    // parallel too.
-    Environment map;
+    // parallel too, by the first call that needs them, and kept with the environment — so
+    // two environments of the same pixels, one built on 1 thread and one on 7.
     std::vector<float> px(32 * 16 * 3);
     for (size_t i = 0; i < px.size(); ++i)
         px[i] = 0.2f + 0.1f * float((i * 7) % 11);
-    ASSERT_TRUE(Environment::from_pixels(32, 16, std::move(px), Environment::Up::Y, 10, map));
-    ASSERT_TRUE(compute(a, f, map, s, 1));
-    ASSERT_TRUE(compute(c, f, map, s, 7));
+    Environment map1, map7;
+    ASSERT_TRUE(Environment::from_pixels(32, 16, std::vector<float>(px), Environment::Up::Y, 10, map1));
+    ASSERT_TRUE(Environment::from_pixels(32, 16, std::move(px), Environment::Up::Y, 10, map7));
+    ASSERT_TRUE(compute(a, f, map1, s, 1));
+    ASSERT_TRUE(compute(c, f, map7, s, 7));
     EXPECT_EQ(a.direct, c.direct);
     EXPECT_EQ(a.beauty, c.beauty);
+    ASSERT_TRUE(compute(b, f, map7, s, 2));  // map7's kept tables, another thread count
+    EXPECT_EQ(a.direct, b.direct);
+}
+
+// SSDO_beauty is albedo × (SSDO_direct + SSDO_indirect), plus the renderer's direct light
+// when asked, clamped to ≥ 0, background 0 (design.md) — computed here from the result's
+// own layers, for compute()'s compose (which makes it row by row with the other layers).
+TEST(Estimate, BeautyIsAlbedoTimesTheLight)
+{
+    Frame f = corner_frame(0.0f, 64, 48);
+    f.albedo.assign(3 * f.pixels(), 0.0f);
+    f.direct.assign(3 * f.pixels(), 0.0f);
+    for (size_t i = 0; i < f.pixels(); ++i)
+        for (size_t c = 0; c < 3; ++c) {
+            f.albedo[3 * i + c] = 0.2f + 0.25f * float(c) + 0.001f * float(i % 97);
+            f.direct[3 * i + c] = 0.5f + 0.1f * float((i * 3 + c) % 7);
+        }
+    // A map dark but for a bright band just above the horizon, where the wall hides the
+    // floor's low directions: unblurred, a pixel's occluded look-ups then often outweigh
+    // its E(n), and the compose's clamp of SSDO_direct to ≥ 0 matters (the beauty must be
+    // made from the clamped layer).
+    const int mw = 32, mh = 16;
+    std::vector<float> px(size_t(mw) * size_t(mh) * 3, 0.01f);
+    for (int y = 6; y < 8; ++y)  // rows 6–7 of 16: elevations 0°–22.5° above the horizon
+        for (int x = 0; x < mw; ++x)
+            for (int c = 0; c < 3; ++c)
+                px[3 * (size_t(y) * size_t(mw) + size_t(x)) + size_t(c)] = 20.0f + float(c);
+    Environment map;
+    ASSERT_TRUE(Environment::from_pixels(mw, mh, std::move(px), Environment::Up::Y, 0, map));
+    for (const Environment* env : {static_cast<const Environment*>(&map), static_cast<const Environment*>(nullptr)})
+        for (bool include_direct : {false, true})
+            for (unsigned effects : {unsigned(kEffectAO | kEffectDirect), unsigned(kEffectAll)}) {
+                Settings s;
+                s.effects = effects;
+                s.beauty_include_direct = include_direct;
+                s.blur = false;
+                s.samples = 4;  // 4 directions a pixel: one bright occluded look-up outweighs E(n)
+                s.interleave = 1;
+                Result r;
+                ASSERT_TRUE(compute(r, f, env ? *env : Environment::constant(0.3f, 0.6f, 0.9f), s, 0));
+                ASSERT_EQ(r.beauty.size(), 3 * f.pixels());
+                size_t foreground = 0;
+                for (size_t i = 0; i < f.pixels(); ++i)
+                    for (size_t c = 0; c < 3; ++c) {
+                        const size_t k = 3 * i + c;
+                        float want = 0.0f;
+                        if (f.valid[i]) {
+                            const float light = r.direct[k] + (r.indirect.empty() ? 0.0f : r.indirect[k]);
+                            want = std::max(0.0f, f.albedo[k] * light + (include_direct ? f.direct[k] : 0.0f));
+                            foreground += c == 0;
+                        }
+                        ASSERT_EQ(r.beauty[k], want) << "pixel " << i << " channel " << c << (env ? " map" : " sky")
+                                                     << " include_direct " << include_direct << " effects " << effects;
+                    }
+                EXPECT_GT(foreground, f.pixels() / 2);
+            }
 }
 
 // The AVX2 kernels promise the SSE2 kernels' bits (estimate/kernels.h): every layer,
