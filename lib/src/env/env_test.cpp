@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
+#include <vector>
 
 using namespace ssdo;
 
@@ -190,4 +192,20 @@ TEST(Environment, CachedTableIsTheTableOfItsSolidAngle)
     const auto again = detail::EnvCache::table(e, a, 0);
     EXPECT_TRUE(bits_of(*again) == fresh(a)) << "rebuilt for a after b";
     EXPECT_TRUE(detail::EnvCache::table(Environment::constant(1, 1, 1), a, 0)->empty());
+
+    // Two threads asking for the two solid angles in turn (a sequence at one setting and a
+    // preview at another, say): each gets its own solid angle's table, intact while it
+    // holds it, however often the other replaces the kept one.
+    const std::vector<float> want_a = fresh(a), want_b = fresh(b);
+    bool ok[2] = {true, true};
+    auto asker = [&](int who) {
+        for (int k = 0; k < 12; ++k) {
+            const bool is_a = (k + who) % 2 == 0;
+            const auto t = detail::EnvCache::table(e, is_a ? a : b, 1);
+            ok[who] = ok[who] && bits_of(*t) == (is_a ? want_a : want_b);
+        }
+    };
+    std::thread t0(asker, 0), t1(asker, 1);
+    t0.join(), t1.join();
+    EXPECT_TRUE(ok[0] && ok[1]);
 }
