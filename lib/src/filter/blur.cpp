@@ -301,8 +301,8 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
         const auto weights = bad != 0 ? weights_masked : weights_unmasked;
         const auto channel = bad != 0 ? channel_masked : channel_unmasked;
         // The window's offsets in window order (dy, then dx): their plane shifts, and per
-        // offset and centre (a row, padded to whole lanes) the weight and its mask, both 0
-        // where the neighbour does not count.
+        // offset and centre (a row, padded to whole lanes) the weight and, for the masked
+        // sums only, its mask, both 0 where the neighbour does not count.
         const int window = (2 * radius + 1) * (2 * radius + 1);
         std::vector<std::ptrdiff_t> shift;
         for (int dy = -radius; dy <= radius; ++dy)
@@ -310,7 +310,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
                 shift.push_back(std::ptrdiff_t(dy) * p.cols + dx);
         const size_t row = size_t(nl);
         std::vector<float> wk(size_t(window) * row), wsum(row), q(row);
-        std::vector<std::int32_t> mk(size_t(window) * row);
+        std::vector<std::int32_t> mk(bad != 0 ? size_t(window) * row : 0);
         for (int y = t.y0; y < t.y1; ++y) {
             const size_t c0 = p.at(t.x0, y);
             const float* cin = &p.in[c0];
