@@ -510,7 +510,8 @@ void shade_open_tile(const Context& cx, const Tile& t, const Outputs& out, Count
 }
 
 // One pixel with ray-cast visibility (peel): one ray per direction, nothing to pipeline.
-void estimate_pixel_rays(const Context& cx, int x, int y, const Outputs& out, Counters& cnt)
+// `memo`: the tile loop's (IrradianceMemo).
+void estimate_pixel_rays(const Context& cx, int x, int y, const Outputs& out, Counters& cnt, IrradianceMemo& memo)
 {
     PixelState ps;
     begin_pixel(cx, x, y, pattern_params(cx, x + cx.frame.origin_x, y + cx.frame.origin_y), ps);
@@ -523,7 +524,6 @@ void estimate_pixel_rays(const Context& cx, int x, int y, const Outputs& out, Co
         const bool occluded = cx.rays->trace(ps.P, ps.N, w, cx.want_indirect, sender, hit);
         shade_sample(cx, ps, l, w, occluded, sender, hit, nullptr);
     }
-    IrradianceMemo memo;
     end_pixel(cx, ps, out, cnt, memo);
 }
 
@@ -1338,10 +1338,11 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
             // Embree traversal slows down by orders of magnitude on denormals, and workers do
             // not inherit the caller's FP mode; the plain path keeps its mode (and bits).
             detail::DenormalsGuard guard;
+            IrradianceMemo memo;
             for (int y = t.y0; y < t.y1; ++y)
                 for (int x = t.x0; x < t.x1; ++x)
                     if (frame.valid[size_t(y) * size_t(W) + size_t(x)])  // background: AO 1, never estimated
-                        estimate_pixel_rays(cx, x, y, out, cnt);
+                        estimate_pixel_rays(cx, x, y, out, cnt, memo);
         }
         tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)] = cnt;
     });
