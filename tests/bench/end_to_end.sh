@@ -69,19 +69,13 @@ W=${SIZE%x*}; H=${SIZE#*x}
 say ""
 say "== input: $IN ($WHAT; ${W}x${H}, $NCH channels in all parts, $(du -k "$IN" | cut -f1) KiB)"
 "$SSDO" "$IN" --explain >"$OUT/explain.txt" 2>&1 || true
-# Every "part N: a, b, c" (or, for a named part, 'part N ("name"): a, b, c') line under
-# "channels read:".
-READ_LIST=$(awk 'BEGIN {part = "^ *part [0-9]+( [(]\"[^\"]*\"[)])?: *"}
-                 /channels read:/ {on = 1; next}
-                 on && $0 ~ part {sub(part, ""); l = l (l ? ", " : "") $0; next}
-                 on {exit} END {print l}' "$OUT/explain.txt")
-[[ -n $READ_LIST ]] || { echo "end_to_end.sh: ssdo --explain did not list the channels read:" >&2; cat "$OUT/explain.txt" >&2; exit 1; }
-NREAD=$(echo "$READ_LIST" | tr ',' '\n' | grep -c .)
-# The bytes a pixel of the channels read and of all channels, each at the file's own type
-# (half 2 B, float 4 B: a renderer's half-float AOVs are half the bytes), from the file's
-# parts (OpenImageIO's Python module: Debian's /usr/bin/python3, setup.sh installs it)
-# and explain's "part N: a, b, c" lines.
-read -r PX_READ PX_ALL < <(/usr/bin/python3 - "$IN" "$OUT/explain.txt" <<'PY'
+# The channels read — every "part N: a, b, c" (or, for a named part, 'part N ("name"): a,
+# b, c') line of explain's under "channels read:" — and the bytes a pixel of them and of
+# all channels, each at the file's own type (half 2 B, float 4 B: a renderer's half-float
+# AOVs are half the bytes), from the file's parts (OpenImageIO's Python module: Debian's
+# /usr/bin/python3, setup.sh installs it). Printed as "count bytes_read bytes_all", then
+# the list.
+{ read -r NREAD PX_READ PX_ALL; read -r READ_LIST; } < <(/usr/bin/python3 - "$IN" "$OUT/explain.txt" <<'PY'
 import re, sys
 import OpenImageIO as oiio
 inp = oiio.ImageInput.open(sys.argv[1])
@@ -95,19 +89,22 @@ while True:
     if not inp.seek_subimage(len(parts), 0):
         break
 inp.close()
-read, on = 0, False
+names, read, on = [], 0, False
 for line in open(sys.argv[2]):
     m = re.match(r' *part ([0-9]+)( [(]"[^"]*"[)])?: *(.*)$', line)
     if "channels read:" in line:
         on = True
     elif on and m:
-        read += sum(parts[int(m.group(1))][c.strip()] for c in m.group(3).split(",") if c.strip())
+        part = [c.strip() for c in m.group(3).split(",") if c.strip()]
+        names += part
+        read += sum(parts[int(m.group(1))][c] for c in part)
     elif on:
         break
-print(read, sum(sum(p.values()) for p in parts))
+print(len(names), read, sum(sum(p.values()) for p in parts))
+print(", ".join(names))
 PY
 )
-[[ ${PX_READ:-0} -gt 0 ]] || { echo "end_to_end.sh: could not size the channels read" >&2; exit 1; }
+[[ ${NREAD:-0} -gt 0 ]] || { echo "end_to_end.sh: ssdo --explain did not list the channels read:" >&2; cat "$OUT/explain.txt" >&2; exit 1; }
 say "channels ssdo's plan reads: $NREAD, $PX_READ bytes a pixel at the file's types ($READ_LIST)"
 
 # --- end to end, side by side: the commands alternate, RUNS times each. The default
