@@ -190,7 +190,7 @@ void apply_packed(const OCIO::ConstCPUProcessorRcPtr& cpu, std::vector<float>& r
         run(0, nchunks);
         return;
     }
-    parallel_for(static_cast<int>(nchunks), nthreads, [&](int b, int e) { run(b, e); });
+    parallel_for(static_cast<int>(nchunks), 1, nthreads, [&](int b, int e) { run(b, e); });  // a chunk: 16 K pixels
 }
 
 Status check_rgb(const std::vector<float>& rgb)

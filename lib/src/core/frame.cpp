@@ -52,7 +52,7 @@ void Frame::classify_background(int nthreads)
     const bool ortho = camera.projection == Camera::Projection::Orthographic;
     // Each pixel on its own: rows split over the threads change nothing but the time.
     const size_t W = std::max<size_t>(1, size_t(width));
-    parallel_for(int((n + W - 1) / W), nthreads, [&](int row0, int row1) {
+    parallel_for(int((n + W - 1) / W), row_grain(int(W)), nthreads, [&](int row0, int row1) {
         for (size_t i = size_t(row0) * W, end = std::min(n, size_t(row1) * W); i < end; ++i) {
             float* p = &position[3 * i];
             float* nn = &normal[3 * i];

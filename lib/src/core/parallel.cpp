@@ -73,13 +73,15 @@ void parallel_for_tiles(int width, int height, int tile_size, int nthreads,
     });
 }
 
-void parallel_for(int n, int nthreads, const std::function<void(int, int)>& fn)
+void parallel_for(int n, int grain, int nthreads, const std::function<void(int, int)>& fn)
 {
     if (n <= 0)
         return;
-    const int chunk = 256;
-    int chunks = (n + chunk - 1) / chunk;
-    run_jobs(chunks, nthreads, [&](int k) { fn(k * chunk, std::min(n, (k + 1) * chunk)); });
+    const int chunk = std::max(1, grain);
+    const int chunks = n / chunk + (n % chunk != 0);
+    run_jobs(chunks, nthreads, [&](int k) { fn(k * chunk, k + 1 < chunks ? (k + 1) * chunk : n); });
 }
+
+int row_grain(int width) { return std::max(1, 16384 / std::max(1, width)); }
 
 }  // namespace ssdo

@@ -23,7 +23,16 @@ int resolve_threads(int nthreads);
 void parallel_for_tiles(int width, int height, int tile_size, int nthreads,
                         const std::function<void(const Tile&)>& fn);
 
-/// Calls fn(i) for i in [0, n) in contiguous chunks, on up to nthreads threads.
-void parallel_for(int n, int nthreads, const std::function<void(int begin, int end)>& fn);
+/// Calls fn(begin, end) over [0, n) in contiguous chunks of `grain` items (the last may
+/// be shorter; grain < 1 is 1), on up to nthreads threads. The caller chooses the grain
+/// by the cost of an item: a chunk should be worth a thread's hand-off (~a microsecond)
+/// many times over, and a frame should give many chunks per thread, so that a machine
+/// of many cores has work for every one of them (rows: row_grain).
+void parallel_for(int n, int grain, int nthreads, const std::function<void(int begin, int end)>& fn);
+
+/// The grain for a loop over the rows of an image `width` pixels wide that does a few
+/// operations a pixel: rows of about 16 K pixels a chunk (8 at 1920 wide, 135 chunks a
+/// 1080p frame), at least 1.
+int row_grain(int width);
 
 }  // namespace ssdo

@@ -61,7 +61,7 @@ public:
         r_ = int(std::clamp(std::ceil(8.0 * kPi / theta), 16.0, 2048.0));
         stride_ = r_ + 2;  // one texel of border all round: bilinear never leaves the table
         rgb_.assign(size_t(stride_) * size_t(stride_) * 3, 0.0f);
-        parallel_for(stride_, nthreads, [&](int y0, int y1) {
+        parallel_for(stride_, 1, nthreads, [&](int y0, int y1) {  // a row: ~200 look-ups
             for (int j = y0; j < y1; ++j)
                 for (int i = 0; i < stride_; ++i) {
                     double d[3];
@@ -219,7 +219,7 @@ public:
         stride_ = f_ + 2;  // one texel of border all round
         const int rows = 6 * stride_;
         rgb_.assign(size_t(rows) * size_t(stride_) * 3, 0.0f);
-        parallel_for(rows, nthreads, [&](int y0, int y1) {
+        parallel_for(rows, 1, nthreads, [&](int y0, int y1) {  // a row: ~70 K terms
             for (int row = y0; row < y1; ++row) {
                 const int face = row / stride_, j = row % stride_;
                 for (int i = 0; i < stride_; ++i) {

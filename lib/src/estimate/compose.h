@@ -60,7 +60,7 @@ inline std::vector<float> compose_beauty(const Frame& frame, const std::vector<f
         return beauty;
     beauty.assign(3 * frame.pixels(), 0.0f);
     const size_t W = size_t(frame.width);
-    parallel_for(frame.height, nthreads, [&](int y0, int y1) {
+    parallel_for(frame.height, row_grain(frame.width), nthreads, [&](int y0, int y1) {
         compose_beauty_pixels(frame, direct, indirect, include_direct, beauty.data(), size_t(y0) * W, size_t(y1) * W);
     });
     return beauty;

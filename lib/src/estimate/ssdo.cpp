@@ -1280,7 +1280,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
         texels.allocate(n);
         if (cx.want_indirect)
             senders.allocate(n);
-        parallel_for(H, nthreads, [&](int ya, int yb) {
+        parallel_for(H, tile, nthreads, [&](int ya, int yb) {  // a band a chunk
             const float nan = std::numeric_limits<float>::quiet_NaN();
             for (int y0 = ya; y0 < yb;) {
                 const int y1 = std::min(yb, (y0 / tile + 1) * tile);  // to the end of y0's band
@@ -1375,7 +1375,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     // in parallel give the same bits; row by row, so the beauty reads the light layers'
     // rows while they are in cache (one pass over memory instead of two).
     const bool multibounce = s.multibounce && !frame.albedo.empty();
-    parallel_for(H, nthreads, [&](int y0, int y1) {
+    parallel_for(H, row_grain(W), nthreads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
             const size_t i0 = size_t(y) * size_t(W), i1 = i0 + size_t(W);
             if (direct_from_ao)  // clamped as it is made (background: 0)

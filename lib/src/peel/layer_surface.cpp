@@ -114,7 +114,7 @@ void classify(Grid& g, int nthreads)
     g.ok.assign(n, 0);
     g.normal.assign(3 * n, 0.0f);
     g.plane.assign(n, 0.0f);
-    parallel_for(L.height, nthreads, [&](int y0, int y1) {
+    parallel_for(L.height, row_grain(L.width), nthreads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < L.width; ++x) {
                 const std::size_t i = g.index(x, y);
@@ -125,7 +125,7 @@ void classify(Grid& g, int nthreads)
                 g.ok[i] = ok ? 1 : 0;
             }
     });
-    parallel_for(L.height, nthreads, [&](int y0, int y1) {
+    parallel_for(L.height, row_grain(L.width), nthreads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < L.width; ++x) {
                 const std::size_t i = g.index(x, y);
@@ -280,7 +280,7 @@ Status triangulate_layer(QuadMesh& dst, const Camera& camera, const LayerView& L
     // Pass 2: joins to the right and downwards.
     const std::size_t n = std::size_t(W) * std::size_t(H);
     std::vector<std::uint8_t> right(n, 0), down(n, 0);
-    parallel_for(H, nthreads, [&](int y0, int y1) {
+    parallel_for(H, row_grain(W), nthreads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
                 const std::size_t i = g.index(x, y);
@@ -299,7 +299,7 @@ Status triangulate_layer(QuadMesh& dst, const Camera& camera, const LayerView& L
     std::vector<std::uint32_t> row_start(std::size_t(CH) + 1, 0);
     std::vector<std::uint32_t> corner_first(std::size_t(CW) * std::size_t(CH), 0);
     std::vector<std::uint8_t> corner_code(std::size_t(CW) * std::size_t(CH), 0);  // 2 bits per member
-    parallel_for(CH, nthreads, [&](int v0, int v1) {
+    parallel_for(CH, row_grain(CW), nthreads, [&](int v0, int v1) {
         for (int v = v0; v < v1; ++v) {
             std::uint32_t count = 0;
             for (int u = 0; u < CW; ++u) {
@@ -320,7 +320,7 @@ Status triangulate_layer(QuadMesh& dst, const Camera& camera, const LayerView& L
     const std::uint32_t nfront = row_start[std::size_t(CH)];
     const bool shell = thickness > 0;
     std::vector<float> verts(std::size_t(nfront) * 3 * (shell ? 2 : 1));
-    parallel_for(CH, nthreads, [&](int v0, int v1) {
+    parallel_for(CH, row_grain(CW), nthreads, [&](int v0, int v1) {
         for (int v = v0; v < v1; ++v)
             for (int u = 0; u < CW; ++u) {
                 const std::size_t c = std::size_t(v) * std::size_t(CW) + std::size_t(u);
@@ -379,7 +379,7 @@ Status triangulate_layer(QuadMesh& dst, const Camera& camera, const LayerView& L
         return 2 + std::uint32_t(((e & 1u) != 0) + ((e & 2u) != 0) + ((e & 4u) != 0) + ((e & 8u) != 0));
     };
     std::vector<std::uint32_t> tri_row(std::size_t(H) + 1, 0), front_row(std::size_t(H) + 1, 0);
-    parallel_for(H, nthreads, [&](int y0, int y1) {
+    parallel_for(H, row_grain(W), nthreads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
             std::uint32_t t = 0, f = 0;
             for (int x = 0; x < W; ++x) {
@@ -399,7 +399,7 @@ Status triangulate_layer(QuadMesh& dst, const Camera& camera, const LayerView& L
     // Front quads come first (all rows), then the shell's: row y's front quads start at
     // front_row[y], its shell quads at nfront_quads + (tri_row[y] − front_row[y]).
     const std::uint32_t nfront_quads = front_row[std::size_t(H)];
-    parallel_for(H, nthreads, [&](int y0, int y1) {
+    parallel_for(H, row_grain(W), nthreads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
             std::size_t f = front_row[std::size_t(y)];
             std::size_t s = std::size_t(nfront_quads) + (tri_row[std::size_t(y)] - front_row[std::size_t(y)]);
