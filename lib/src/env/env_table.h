@@ -181,8 +181,10 @@ public:
     /// linear map (env_test.cpp).
     static constexpr int kFaceResolution = 16;
 
-    /// A constant environment gives an empty table (its E is its mean).
-    void build(const Environment& env, int face_resolution, int nthreads)
+    /// A constant environment gives an empty table (its E is its mean). `skip` = false
+    /// sums every source, also those wholly below a normal's horizon (for the test that
+    /// passing them over changes no bit).
+    void build(const Environment& env, int face_resolution, int nthreads, bool skip = true)
     {
         f_ = 0;
         rgb_.clear();
@@ -215,6 +217,33 @@ public:
             half[s] = std::sqrt(wsa[s] / kPi);
             inv4h[s] = 1.0 / (4.0 * half[s]);
         }
+        // The sources in strips of kStrip, in the order the sums below take them: each
+        // strip's centre and its reach, the farthest of its directions from the centre
+        // plus its largest half-width. A strip with n·centre + reach ≤ 0 lies wholly
+        // below the horizon of normal n (n·ω + h ≤ 0 for each of its sources, as
+        // |n·(ω − centre)| ≤ |ω − centre|), where every term the loop would add is an
+        // exact zero (max(0, ·)² of a non-positive number, times finite weights: the map
+        // is clamped to [0, 1e20] when it is made), so the loop passes it over: the same
+        // bits, and ~40 % of the terms never computed. The 1e-9 covers the rounding of
+        // the loop's n·ω (~1e-16).
+        constexpr size_t kStrip = 8;  // within a row of the 64 × 64 grid; even, as the lanes
+        const size_t nstrip = ns / kStrip;
+        std::vector<double> strip_c(3 * nstrip), strip_reach(nstrip);
+        for (size_t m = 0; m < nstrip; ++m) {
+            double c[3] = {0, 0, 0};
+            for (size_t t = m * kStrip; t < (m + 1) * kStrip; ++t)
+                c[0] += dx[t], c[1] += dy[t], c[2] += dz[t];
+            for (double& v : c)
+                v /= double(kStrip);
+            double far2 = 0, hmax = 0;
+            for (size_t t = m * kStrip; t < (m + 1) * kStrip; ++t) {
+                const double ex = dx[t] - c[0], ey = dy[t] - c[1], ez = dz[t] - c[2];
+                far2 = std::max(far2, ex * ex + ey * ey + ez * ez);
+                hmax = std::max(hmax, half[t]);
+            }
+            std::memcpy(&strip_c[3 * m], c, sizeof c);
+            strip_reach[m] = std::sqrt(far2) + hmax + 1e-9;
+        }
         f_ = face_resolution;
         stride_ = f_ + 2;  // one texel of border all round
         const int rows = 6 * stride_;
@@ -238,14 +267,19 @@ public:
                     };
                     const V2 zero = {0, 0};
                     V2 ws = zero, e0 = zero, e1 = zero, e2 = zero;
-                    for (size_t t = 0; t < ns; t += 2) {
-                        const V2 c = n[0] * ld(dx, t) + n[1] * ld(dy, t) + n[2] * ld(dz, t);
-                        const V2 h = ld(half, t);
-                        V2 ch = c + h;
-                        ch = ch > zero ? ch : zero;
-                        const V2 k = c >= h ? c : ch * ch * ld(inv4h, t);
-                        ws += k * ld(wsa, t);
-                        e0 += k * ld(wr, t), e1 += k * ld(wg, t), e2 += k * ld(wb, t);
+                    for (size_t m = 0; m < nstrip; ++m) {
+                        const double* sc = &strip_c[3 * m];
+                        if (skip && n[0] * sc[0] + n[1] * sc[1] + n[2] * sc[2] + strip_reach[m] <= 0)
+                            continue;  // below the horizon: zeros only
+                        for (size_t t = m * kStrip; t < (m + 1) * kStrip; t += 2) {
+                            const V2 c = n[0] * ld(dx, t) + n[1] * ld(dy, t) + n[2] * ld(dz, t);
+                            const V2 h = ld(half, t);
+                            V2 ch = c + h;
+                            ch = ch > zero ? ch : zero;
+                            const V2 k = c >= h ? c : ch * ch * ld(inv4h, t);
+                            ws += k * ld(wsa, t);
+                            e0 += k * ld(wr, t), e1 += k * ld(wg, t), e2 += k * ld(wb, t);
+                        }
                     }
                     const double wsum = ws[0] + ws[1];
                     const double e[3] = {e0[0] + e0[1], e1[0] + e1[1], e2[0] + e2[1]};

@@ -7,7 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <thread>
 #include <vector>
 
@@ -161,6 +163,45 @@ TEST(Environment, IrradianceTableIsTheCosineWeightedMean)
     detail::IrradianceTable none;
     none.build(Environment::constant(1, 1, 1), detail::IrradianceTable::kFaceResolution, 0);
     EXPECT_TRUE(none.empty());
+}
+
+// The irradiance table's build passes over the sources wholly below a normal's horizon,
+// whose terms are exact zeros: the table must be the full sum's to the bit, on a smooth
+// map, a real one and one lit by a single small bright spot (where a source just past
+// the horizon is most of what a normal there sees).
+TEST(Environment, IrradianceTableSkipsOnlyZeros)
+{
+    std::vector<Environment> maps;
+    maps.push_back(linear_map(1.0f, 0.5f));
+    Environment real;
+    ASSERT_TRUE(Environment::load(SSDO_TEST_DATA_DIR "/spheres_env.exr", Environment::Up::Z, 0.0f, real));
+    maps.push_back(real);
+    {
+        const int W = 256, H = 128;
+        std::vector<float> px(size_t(W) * size_t(H) * 3, 0.0f);
+        for (int c = 0; c < 3; ++c)
+            px[3 * (size_t(70) * size_t(W) + size_t(33)) + size_t(c)] = 5000.0f;
+        Environment spot;
+        ASSERT_TRUE(Environment::from_pixels(W, H, std::move(px), Environment::Up::Y, 0, spot));
+        maps.push_back(spot);
+    }
+    for (size_t m = 0; m < maps.size(); ++m) {
+        detail::IrradianceTable fast, full;
+        fast.build(maps[m], detail::IrradianceTable::kFaceResolution, 2);
+        full.build(maps[m], detail::IrradianceTable::kFaceResolution, 2, false);
+        int differ = 0, lit = 0;
+        for (int k = 0; k < 20000; ++k) {  // directions all over the sphere, texel centres and between
+            const float z = 1.0f - 2.0f * (float(k) + 0.5f) / 20000.0f, r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+            const float phi = 2.39996323f * float(k);
+            float a[3], b[3];
+            fast.lookup(r * std::cos(phi), z, r * std::sin(phi), a);
+            full.lookup(r * std::cos(phi), z, r * std::sin(phi), b);
+            differ += std::memcmp(a, b, sizeof a) != 0;
+            lit += b[0] > 0;
+        }
+        EXPECT_EQ(differ, 0) << "map " << m;
+        EXPECT_GT(lit, 0) << "map " << m;
+    }
 }
 
 // The pre-filtered table compute() takes from the environment (EnvCache::table) is the
