@@ -3,7 +3,8 @@
 //
 // The phases of `ssdo IN.exr -o OUT.exr` on one real file, timed apart: read_frame(),
 // compute() for AO alone, AO + direct and all three effects (constant environment, and
-// a lat-long map with --env), and write_result() (pass-through of every input channel).
+// a lat-long map with --env: its first call, which builds the map's tables, apart), and
+// write_result() (pass-through of every input channel).
 // Each is the median of --runs runs (default 3), as wall time and as process CPU time
 // (all threads: what other processes' load on a shared machine does not inflate), and
 // the process's peak resident set after the phase (VmHWM: it only grows, so a phase that
@@ -31,11 +32,14 @@ struct Timing {
     double wall_s = 0, cpu_s = 0;
 };
 
-// Median (by wall time; the CPU time of the same runs, by its own median) of `runs` calls.
-Timing measure(int runs, const std::function<bool()>& fn)
+// Median (by wall time; the CPU time of the same runs, by its own median) of `runs` calls,
+// each after prepare() (not timed), if given.
+Timing measure(int runs, const std::function<bool()>& fn, const std::function<void()>& prepare = {})
 {
     std::vector<double> wall, cpu;
     for (int r = 0; r < runs; ++r) {
+        if (prepare)
+            prepare();
         const auto t0 = std::chrono::steady_clock::now();
         const double c0 = process_cpu_s();
         if (!fn()) {
@@ -140,6 +144,22 @@ int main(int argc, char** argv)
     run("compute.ao+direct", ssdo::kEffectAO | ssdo::kEffectDirect, sky);
     run("compute.all", ssdo::kEffectAll, sky);
     if (!env_path.empty()) {
+        // The first call with a map, as a process that renders one frame makes it: the
+        // map's tables (its irradiance about each normal, and the map pre-filtered to a
+        // sample's solid angle: lib/src/env/env_table.h) are built in it, and kept with the
+        // Environment for every later call (the .map rows below: a sequence builds them
+        // once). Each run loads the map afresh, untimed, so that each builds them.
+        ssdo::Settings s = base;
+        s.effects = ssdo::kEffectAO | ssdo::kEffectDirect;
+        ssdo::Environment fresh;
+        print("compute.ao+direct.map.cold",
+              measure(
+                  runs, [&] { return bool(ssdo::compute(result, frame, fresh, s, threads)); },
+                  [&] {
+                      fresh = ssdo::Environment();
+                      if (!ssdo::Environment::load(env_path, up, 0.0f, fresh))
+                          std::exit(1);
+                  }));
         run("compute.ao+direct.map", ssdo::kEffectAO | ssdo::kEffectDirect, map);
         run("compute.all.map", ssdo::kEffectAll, map);
     }

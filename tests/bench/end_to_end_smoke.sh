@@ -20,7 +20,7 @@ oiiotool "$data/spheres.exr" --ch "R=ViewLayer.AO.R,G=ViewLayer.AO.G,B=ViewLayer
 oiiotool "$data/spheres.exr" --attrib name beauty "$tmp/ao.exr" --siappend "${types[@]}" -o "$tmp/two_parts.exr"
 check() {  # summary.txt
     for key in "end to end, ssdo / oiiotool" "compute alone" "direct over AO" "bounce over direct" \
-        "peak memory / bytes of channels read"; do
+        "peak memory / bytes of channels read" "env map's tables (first map call)"; do
         grep -q "^$key" "$1" || { echo "end_to_end_smoke: no '$key' line in $1:" >&2; cat "$1" >&2; exit 1; }
     done
 }
