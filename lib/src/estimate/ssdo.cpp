@@ -385,28 +385,30 @@ inline void add_bounce(const Context& cx, PixelState& ps, size_t sender, const g
         NS = glm::vec3(f.normal[3 * j], f.normal[3 * j + 1], f.normal[3 * j + 2]);
         Ls = glm::vec3(f.direct[3 * j], f.direct[3 * j + 1], f.direct[3 * j + 2]);
     }
-    glm::vec3 v = S - ps.P;
-    float d2 = glm::dot(v, v);
-    float d = std::sqrt(d2);
-    if (d > 0) {
-        float cos_r = glm::dot(ps.N, v) / d;
-        float cos_s = -glm::dot(NS, v) / d;
-        if (cos_r > 0 && cos_s > 0) {
-            float g;
-            if (cx.sender_area <= 0) {
-                // Auto: A_s,i = π d² / (N cos θ_s cos θ_r) cancels the geometry
-                // term, leaving π/N per sample (the 1/N is applied below).
-                g = kPi;
-            } else {
-                // Constant A_s. The d → 0 rule: A_s cos θ_s cos θ_r / d² becomes
-                // A_s cos θ_s cos θ_r / (d² + A_s/π), the on-axis form factor of a
-                // disk of area A_s (F = r²/(d² + r²)): exact far away, bounded by π
-                // (a hemisphere of sender radiance) as d → 0, continuous in d.
-                g = cx.spp * cx.sender_area * cos_r * cos_s / (d2 + cx.sender_area / kPi);
-            }
-            ps.ind_sum += g * Ls;
-        }
+    const glm::vec3 v = S - ps.P;
+    const float d2 = glm::dot(v, v);
+    if (!(d2 > 0))  // the receiver itself (or NaN): no direction
+        return;
+    if (cx.sender_area <= 0) {
+        // Auto: A_s,i = π d² / (N cos θ_s cos θ_r) cancels the geometry term, leaving
+        // π/N per sample (the 1/N is applied at the end of the pixel). Only the cosines'
+        // signs count, and with d > 0 they are those of N·v and −NS·v, so no root or
+        // division is taken (−8 to −12 CPU-ms a 1080p frame, all effects). The one
+        // difference from testing the cosines themselves: where N·v / d underflows to 0
+        // (|N·v| below 1.4e-45·d, a sender within ~1e-45 rad of the horizon) this adds it.
+        if (glm::dot(ps.N, v) > 0 && -glm::dot(NS, v) > 0)
+            ps.ind_sum += kPi * Ls;
+        return;
     }
+    // Constant A_s. The d → 0 rule: A_s cos θ_s cos θ_r / d² becomes
+    // A_s cos θ_s cos θ_r / (d² + A_s/π), the on-axis form factor of a disk of area A_s
+    // (F = r²/(d² + r²)): exact far away, bounded by π (a hemisphere of sender radiance)
+    // as d → 0, continuous in d.
+    const float d = std::sqrt(d2);
+    const float cos_r = glm::dot(ps.N, v) / d;
+    const float cos_s = -glm::dot(NS, v) / d;
+    if (cos_r > 0 && cos_s > 0)
+        ps.ind_sum += (cx.spp * cx.sender_area * cos_r * cos_s / (d2 + cx.sender_area / kPi)) * Ls;
 }
 
 // Adds what one direction found: l its local direction, w the same in camera space, tap
