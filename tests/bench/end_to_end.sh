@@ -131,6 +131,7 @@ med() {
         awk '{a[NR] = $1} END {print a[int((NR + 1) / 2)]}'
 }
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN {printf "%.2f", (b > 0) ? a / b : 0}'; }
+delta() { awk -v a="$1" -v b="$2" 'BEGIN {printf "%+.4f", a - b}'; }
 verdict() { awk -v v="$1" -v t="$2" 'BEGIN {print (v <= t) ? "met" : "missed"}'; }
 
 say ""
@@ -196,8 +197,8 @@ say "bounce over direct (cpu):           constant sky ${BOUNCE_DIR}x, env map ${
 say "peak memory / bytes of channels read: ${MEM}x (peak RSS $((RSS / 1048576)) MiB − $((RSS0 / 1048576)) MiB of libraries = $(((RSS - RSS0) / 1048576)) MiB, against $NREAD channels, $PX_READ B a pixel × ${W}x${H} = $((BYTES_READ / 1048576)) MiB; against all $NCH channels: ${MEM_ALL}x; peak RSS against oiiotool's: ${MEM_OIIO}x)   [<= 2x: $(verdict "$MEM" 2)]"
 # The map's tables are built in a process's first call with the map and kept for the
 # rest (a sequence builds them once; a farm task of one frame pays them once).
-TABLES_WALL=$(awk -v a="$(ph compute.ao+direct.map.cold wall_s)" -v b="$(ph compute.ao+direct.map wall_s)" 'BEGIN {printf "%+.4f", a - b}')
-TABLES_CPU=$(awk -v a="$(ph compute.ao+direct.map.cold cpu_s)" -v b="$(ph compute.ao+direct.map cpu_s)" 'BEGIN {printf "%+.4f", a - b}')
+TABLES_WALL=$(delta "$(ph compute.ao+direct.map.cold wall_s)" "$(ph compute.ao+direct.map wall_s)")
+TABLES_CPU=$(delta "$(ph compute.ao+direct.map.cold cpu_s)" "$(ph compute.ao+direct.map cpu_s)")
 say "env map's tables (first map call):  ${TABLES_WALL} s wall, ${TABLES_CPU} CPU-s over a later call (once a process; not in the ratios above)"
 say "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
 say ""
