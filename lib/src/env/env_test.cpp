@@ -211,13 +211,13 @@ TEST(Environment, IrradianceTableSkipsOnlyZeros)
 TEST(Environment, CachedTableIsTheTableOfItsSolidAngle)
 {
     const Environment e = uv_map(Environment::Up::Y);
+    auto bits_of = [](const detail::EnvTable& t) {
+        return std::vector<float>(t.data(), t.data() + size_t(t.stride()) * size_t(t.stride()) * 3);
+    };
     auto fresh = [&](float sa) {
         detail::EnvTable t;
         t.build(e, sa, 1);
-        return std::vector<float>(t.data(), t.data() + size_t(t.stride()) * size_t(t.stride()) * 3);
-    };
-    auto bits_of = [](const detail::EnvTable& t) {
-        return std::vector<float>(t.data(), t.data() + size_t(t.stride()) * size_t(t.stride()) * 3);
+        return bits_of(t);
     };
     const float a = 0.02f, b = 0.1f;
     const auto first = detail::EnvCache::table(e, a, 0);
