@@ -732,7 +732,7 @@ double reprojection_distance(const Camera& cam, const double X[3], double pu, do
         u = cam.cx + cam.fx * q[0];
         v = cam.cy - cam.fy * q[1];
     }
-    return std::hypot(u - pu, v - pv);
+    return pixel_distance(u - pu, v - pv);
 }
 
 void reprojection_error(const Camera& cam, const std::vector<Correspondence>& points, double& mean_px,

@@ -5,6 +5,7 @@
 #include <ssdo/camera.h>
 #include <ssdo/status.h>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,12 @@ Status fit_orthographic(Camera& cam, const std::vector<Correspondence>& points, 
 
 /// Fits only the pose of `cam` (its intrinsics fixed) to `points`.
 Status fit_pose(Camera& cam, const std::vector<Correspondence>& points, FitReport& report);
+
+/// The length of the pixel offset (du, dv). Not std::hypot, which avoids overflow in the
+/// squares at several times the cost (a pass over a 1080p frame's pixels spent ~35 ms in
+/// it); here an offset past ~1e154 px (a point on the camera plane) gives +inf, which
+/// callers treat as the worst error, as they do a point behind the camera.
+inline double pixel_distance(double du, double dv) { return std::sqrt(du * du + dv * dv); }
 
 /// Distance in pixels between where `cam` projects world point X and (u, v), in double;
 /// < 0 when X is behind a perspective camera.

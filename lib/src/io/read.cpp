@@ -763,7 +763,22 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     // whole camera, camera-space ones through its projection only.
     // The per-pixel errors are computed on every core a band of pixels at a time, then
     // summed in pixel order: the mean has the same bits as one pass would give.
+    // The last camera measured and its result: the fitted camera is measured to choose
+    // it and again for the report below, a pass over every foreground pixel each time.
+    struct LastError {
+        bool set = false;
+        Camera cam;
+        double mean = -1, mx = -1;
+    } last;
+    auto same_geometry = [](const Camera& a, const Camera& b) {
+        return a.projection == b.projection && a.width == b.width && a.height == b.height && a.fx == b.fx &&
+               a.fy == b.fy && a.cx == b.cx && a.cy == b.cy && a.world_to_camera == b.world_to_camera;
+    };
     auto full_error = [&](const Camera& c, double& mean, double& mx) {
+        if (last.set && same_geometry(last.cam, c)) {
+            mean = last.mean, mx = last.mx;
+            return;
+        }
         double sum = 0;
         size_t n = 0;
         mean = mx = -1;
@@ -782,10 +797,10 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                     } else {
                         const float q[3] = {float(p.X[0]), float(p.X[1]), float(p.X[2])};
                         float u, v;
-                        d = c.project(q, u, v) ? std::hypot(double(u) - p.u, double(v) - p.v) : -1;
+                        d = c.project(q, u, v) ? io::pixel_distance(double(u) - p.u, double(v) - p.v) : -1;
                     }
-                    if (d < 0)
-                        d = 1e30;  // behind the camera: as wrong as it gets
+                    if (!(d >= 0 && d <= 1e30))
+                        d = 1e30;  // behind the camera (or projected to infinity): as wrong as it gets
                     err[i - b0] = d;
                 }
             });
