@@ -65,8 +65,14 @@ void parallel_for_tiles(int width, int height, int tile_size, int nthreads,
     tile_size = std::max(1, tile_size);
     int tx = (width + tile_size - 1) / tile_size;
     int ty = (height + tile_size - 1) / tile_size;
+    // Tile k of the order parallel.h states: blocks of bw tile columns, left to right;
+    // in a block, its tile rows top to bottom, each left to right. Every block but the
+    // last is bw wide.
+    const int bw = std::max(1, kTileBlockPixels / tile_size);
     run_jobs(tx * ty, nthreads, [&](int k) {
-        int i = k % tx, j = k / tx;
+        const int block = k / (bw * ty), r = k % (bw * ty);
+        const int w = std::min(bw, tx - block * bw);  // this block's width in tiles
+        const int i = block * bw + r % w, j = r / w;
         Tile t{i * tile_size, j * tile_size, std::min(width, (i + 1) * tile_size),
                std::min(height, (j + 1) * tile_size)};
         fn(t);

@@ -19,7 +19,19 @@ struct Tile {
 /// Resolves nthreads (0 = hardware concurrency) to a count ≥ 1.
 int resolve_threads(int nthreads);
 
+/// The width of parallel_for_tiles' column blocks, in pixels.
+constexpr int kTileBlockPixels = 512;
+
 /// Calls fn(tile) for every tile of a width × height image, on up to nthreads threads.
+///
+/// Tiles are handed out in column blocks kTileBlockPixels wide (the last block is what
+/// is left): the blocks left to right, and in each its tile rows top to bottom. A frame-
+/// wide row order would sweep the whole width before coming back below: the estimate's
+/// depth tests read texels up to a radius of a few hundred pixels around a tile, and a
+/// frame-wide band of them (1080p: ~16 MiB) is out of a few-MiB L3 by the time the next
+/// row needs it, where a block's band (~7 MiB) mostly is not. Measured on the estimate,
+/// 2 cores, 8 MiB L3: −7 to −10 % CPU for AO at 1080p and 4K; the order changes no bit
+/// (each tile writes its own pixels).
 void parallel_for_tiles(int width, int height, int tile_size, int nthreads,
                         const std::function<void(const Tile&)>& fn);
 

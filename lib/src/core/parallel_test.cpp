@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <mutex>
 #include <stdexcept>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -52,6 +53,50 @@ TEST(Parallel, RowGrainGivesManyChunksAFrame)
     EXPECT_EQ(row_grain(100000), 1);
     EXPECT_EQ(row_grain(0), 16384);
     EXPECT_EQ(row_grain(1), 16384);
+}
+
+// Every pixel of the image in exactly one tile, each tile the grid's cell it names.
+void expect_tiles_cover_once(int W, int H, int tile, int nthreads)
+{
+    std::vector<int> hits(size_t(W) * size_t(H), 0);
+    std::mutex m;
+    parallel_for_tiles(W, H, tile, nthreads, [&](const Tile& t) {
+        std::lock_guard<std::mutex> lock(m);
+        EXPECT_EQ(t.x0 % tile, 0);
+        EXPECT_EQ(t.y0 % tile, 0);
+        EXPECT_EQ(t.x1, std::min(W, t.x0 + tile));
+        EXPECT_EQ(t.y1, std::min(H, t.y0 + tile));
+        for (int y = t.y0; y < t.y1; ++y)
+            for (int x = t.x0; x < t.x1; ++x)
+                ++hits[size_t(y) * size_t(W) + size_t(x)];
+    });
+    EXPECT_EQ(std::count(hits.begin(), hits.end(), 1), std::ptrdiff_t(hits.size()))
+        << W << "x" << H << " tile " << tile << " threads " << nthreads;
+}
+
+TEST(Parallel, TilesCoverTheImageOnce)
+{
+    // One block, several (the last narrower, or a single column), one tile, 1-pixel tiles.
+    for (int nthreads : {1, 3})
+        for (auto [W, H, tile] : {std::tuple{100, 70, 32}, std::tuple{1920, 1080, 32}, std::tuple{1100, 33, 32},
+                                  std::tuple{1, 1, 32}, std::tuple{7, 5, 1}, std::tuple{1300, 2, 1}})
+            expect_tiles_cover_once(W, H, tile, nthreads);
+}
+
+TEST(Parallel, TilesGoDownAColumnBlockBeforeTheNext)
+{
+    // One thread calls in hand-out order. 1100 wide in 32-pixel tiles: 35 tile columns,
+    // blocks of 16, 16 and 3; 3 tile rows.
+    std::vector<std::pair<int, int>> order;  // (tile column, tile row)
+    parallel_for_tiles(1100, 70, 32, 1, [&](const Tile& t) { order.emplace_back(t.x0 / 32, t.y0 / 32); });
+    ASSERT_EQ(order.size(), size_t(35 * 3));
+    std::vector<std::pair<int, int>> want;
+    for (auto [c0, c1] : {std::pair{0, 16}, std::pair{16, 32}, std::pair{32, 35}})
+        for (int j = 0; j < 3; ++j)
+            for (int i = c0; i < c1; ++i)
+                want.emplace_back(i, j);
+    EXPECT_EQ(order, want);
+    static_assert(kTileBlockPixels == 16 * 32, "the blocks above are 16 tiles of 32 pixels");
 }
 
 TEST(Parallel, AnExceptionReachesTheCaller)
