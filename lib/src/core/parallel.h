@@ -29,9 +29,10 @@ constexpr int kTileBlockPixels = 512;
 /// wide row order would sweep the whole width before coming back below: the estimate's
 /// depth tests read texels up to a radius of a few hundred pixels around a tile, and a
 /// frame-wide band of them (1080p: ~16 MiB) is out of a few-MiB L3 by the time the next
-/// row needs it, where a block's band (~7 MiB) mostly is not. Measured on the estimate,
-/// 2 cores, 8 MiB L3: −7 to −10 % CPU for AO at 1080p and 4K; the order changes no bit
-/// (each tile writes its own pixels).
+/// row needs it, where a block's band (~7 MiB) mostly is not. Measured on the estimate
+/// against frame-wide rows, 2 cores, 8 MiB L3, AO at 1080p (ssdo_bench, medians): −2 %
+/// on cornell, −7 % on spheres, −10 % on pillars; −10 % on cornell at 4K. The order
+/// changes no bit: each tile writes its own pixels.
 void parallel_for_tiles(int width, int height, int tile_size, int nthreads,
                         const std::function<void(const Tile&)>& fn);
 
