@@ -126,10 +126,11 @@ int main(int argc, char** argv)
 
     const ssdo::Environment sky = ssdo::Environment::constant(0.6f, 0.7f, 0.9f);
     ssdo::Environment map;
-    if (!env_path.empty() && !ssdo::Environment::load(env_path, up, 0.0f, map)) {
-        std::fprintf(stderr, "ssdo_bench_file: cannot load %s\n", env_path.c_str());
-        return 1;
-    }
+    if (!env_path.empty())
+        if (ssdo::Status st = ssdo::Environment::load(env_path, up, 0.0f, map); !st) {
+            std::fprintf(stderr, "ssdo_bench_file: %s\n", st.message().c_str());  // names the file
+            return 1;
+        }
     ssdo::Result result;
     auto run = [&](const char* key, unsigned effects, const ssdo::Environment& env) {
         ssdo::Settings s = base;
@@ -157,8 +158,10 @@ int main(int argc, char** argv)
                   runs, [&] { return bool(ssdo::compute(result, frame, fresh, s, threads)); },
                   [&] {
                       fresh = ssdo::Environment();
-                      if (!ssdo::Environment::load(env_path, up, 0.0f, fresh))
+                      if (ssdo::Status st = ssdo::Environment::load(env_path, up, 0.0f, fresh); !st) {
+                          std::fprintf(stderr, "ssdo_bench_file: reloading: %s\n", st.message().c_str());
                           std::exit(1);
+                      }
                   }));
         run("compute.ao+direct.map", ssdo::kEffectAO | ssdo::kEffectDirect, map);
         run("compute.all.map", ssdo::kEffectAll, map);
