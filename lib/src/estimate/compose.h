@@ -7,6 +7,7 @@
 #include <ssdo/frame.h>
 
 #include "core/clamp.h"
+#include "core/huge_pages.h"
 #include "core/parallel.h"
 
 #include <glm/glm.hpp>
@@ -58,7 +59,7 @@ inline std::vector<float> compose_beauty(const Frame& frame, const std::vector<f
     std::vector<float> beauty;
     if (frame.albedo.empty())
         return beauty;
-    beauty.assign(3 * frame.pixels(), 0.0f);
+    assign_huge(beauty, 3 * frame.pixels(), 0.0f);
     const size_t W = size_t(frame.width);
     parallel_for(frame.height, row_grain(frame.width), nthreads, [&](int y0, int y1) {
         compose_beauty_pixels(frame, direct, indirect, include_direct, beauty.data(), size_t(y0) * W, size_t(y1) * W);

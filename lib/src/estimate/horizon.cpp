@@ -20,6 +20,7 @@
 // eq. 7 the inner integral, eq. 10 the multibounce fit (compute.h).
 #include "core/clamp.h"
 #include "core/guarded.h"
+#include "core/huge_pages.h"
 #include "estimate/compose.h"
 #include "estimate/horizon.h"
 
@@ -426,9 +427,10 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
 
     const int W = frame.width, H = frame.height;
     const size_t n = frame.pixels();
-    std::vector<float> ao(n, 1.0f), bent;
+    std::vector<float> ao, bent;  // on huge pages where the kernel allows (core/huge_pages.h)
+    detail::assign_huge(ao, n, 1.0f);
     if (cx.need_bent)
-        bent.assign(3 * n, 0.0f);
+        detail::assign_huge(bent, 3 * n, 0.0f);
 
     const int tile = 32;
     const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
@@ -468,7 +470,7 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
     std::uint64_t lookups = 0;
     std::vector<float> direct;
     if (want_direct) {
-        direct.assign(3 * n, 0.0f);
+        detail::assign_huge(direct, 3 * n, 0.0f);
         for (size_t i = 0; i < n; ++i) {
             if (!frame.valid[i])
                 continue;

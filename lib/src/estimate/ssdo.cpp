@@ -7,6 +7,7 @@
 
 #include "core/clamp.h"
 #include "core/guarded.h"
+#include "core/huge_pages.h"
 #include "core/parallel.h"
 #include "env/env_table.h"
 #include "estimate/compose.h"
@@ -19,10 +20,6 @@
 #include "scene/ray_mesh.h"
 
 #include <glm/glm.hpp>
-
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 
 // SSDO_SSE2, SSDO_AVX2 and SSDO_TARGET_AVX2: estimate/kernels.h.
 
@@ -87,9 +84,7 @@ public:
         p_ = static_cast<T*>(std::aligned_alloc(kHuge, bytes));
         if (!p_)
             throw std::bad_alloc();
-#if defined(MADV_HUGEPAGE)
-        madvise(p_, bytes, MADV_HUGEPAGE);  // a hint: without it (or refused) 4 KiB pages, same results
-#endif
+        detail::advise_huge_pages(p_, bytes);  // a hint: without it (or refused) 4 KiB pages, same results
     }
     void release()
     {
@@ -1307,13 +1302,15 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
         cx.texels = texels.data();
         cx.senders = cx.want_indirect ? senders.data() : nullptr;
     }
-    std::vector<float> ao(n, 1.0f), direct, indirect, bent;
+    // The layers on huge pages where the kernel allows (core/huge_pages.h): fewer faults.
+    std::vector<float> ao, direct, indirect, bent;
+    detail::assign_huge(ao, n, 1.0f);
     if (cx.want_direct && !cx.env_constant)  // constant: made after the blur (lower peak memory)
-        direct.assign(3 * n, 0.0f);
+        detail::assign_huge(direct, 3 * n, 0.0f);
     if (cx.want_indirect)
-        indirect.assign(3 * n, 0.0f);
+        detail::assign_huge(indirect, 3 * n, 0.0f);
     if (cx.want_bent)
-        bent.assign(3 * n, 0.0f);
+        detail::assign_huge(bent, 3 * n, 0.0f);
 
     // Per-tile counters, summed in tile order afterwards: deterministic totals.
     std::vector<Counters> tile_counts(size_t(tiles_x) * size_t(tiles_y));
@@ -1367,10 +1364,10 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     // before AO's clamp), one blur fewer.
     const bool direct_from_ao = cx.want_direct && cx.env_constant;
     if (direct_from_ao)
-        direct.assign(3 * n, 0.0f);
+        detail::assign_huge(direct, 3 * n, 0.0f);
     std::vector<float> beauty;
     if ((cx.want_direct || cx.want_indirect) && !frame.albedo.empty())
-        beauty.assign(3 * n, 0.0f);
+        detail::assign_huge(beauty, 3 * n, 0.0f);
 
     // Compose: clamp to the layers' ranges (finite, AO in [0,1], light ≥ 0), bent
     // normals renormalised after the blur, beauty from albedo. Pixel by pixel, so rows

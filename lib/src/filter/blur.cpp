@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "filter/blur.h"
 
+#include "core/huge_pages.h"
 #include "core/parallel.h"
 // The row kernels below also in AVX2, chosen at run time by the estimator's switch
 // (kernels.h says why the bits are the same).
@@ -224,7 +225,7 @@ void geometry_blur(std::initializer_list<BlurLayer> layers, const Frame& frame, 
     std::vector<std::vector<float>> outs;  // copies: invalid pixels, and those nothing weighs, keep their values
     outs.reserve(todo.size());
     for (const BlurLayer& l : todo)
-        outs.push_back(*l.buf);
+        outs.push_back(detail::copy_huge(*l.buf));  // on huge pages, as compute() makes its layers
     // The row kernels, chosen once: AVX2 ones when the CPU has them, else SSE2; masked
     // or not by the tile's values (below).
     const bool wide = SSDO_AVX2 && detail::wide_kernels_active();
