@@ -462,43 +462,56 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
         // a blur of it alone gives; an empty bent layer is passed over).
         geometry_blur({{&ao, 1}, {&bent, 3}}, frame, radius, s.blur_depth_tolerance, nthreads);
     }
-    for (size_t i = 0; i < n; ++i)
-        ao[i] = frame.valid[i] ? detail::clamp_finite(ao[i], 0.0f, 1.0f) : 1.0f;
-    for (size_t i = 0; i < bent.size() / 3; ++i)
-        detail::normalize_bent(bent, i);
-
-    std::uint64_t lookups = 0;
+    // Per pixel, rows in parallel (the same bits on any count): AO clamped, the bent normal
+    // renormalised after the blur, the direct light from both, then the multibounce fit,
+    // which applies to the SSAO layer only (as in compute()): SSDO_direct used the
+    // single-bounce visibility.
     std::vector<float> direct;
-    if (want_direct) {
+    if (want_direct)
         detail::assign_huge(direct, 3 * n, 0.0f);
-        for (size_t i = 0; i < n; ++i) {
-            if (!frame.valid[i])
-                continue;
-            float L[3] = {env_mean[0], env_mean[1], env_mean[2]};
-            if (!env_constant) {
-                // AO × the map pre-filtered over a cosine lobe's solid angle (π sr) about
-                // the bent normal: the unoccluded directions' mean light, to first order.
-                const float b[3] = {bent[3 * i], bent[3 * i + 1], bent[3 * i + 2]};
-                if (b[0] != 0 || b[1] != 0 || b[2] != 0) {
-                    double wd[3];
-                    frame.camera.camera_to_world_dir(b, wd);
-                    env.lookup(wd, kPi, L);
-                    ++lookups;
+    const bool multibounce = s.multibounce && !frame.albedo.empty();
+    std::vector<std::uint64_t> row_lookups(size_t(H), 0);
+    parallel_for(H, row_grain(W), nthreads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y) {
+            const size_t i0 = size_t(y) * size_t(W), i1 = i0 + size_t(W);
+            std::uint64_t row_count = 0;  // stored once: neighbouring rows' counters share lines
+            for (size_t i = i0; i < i1; ++i)
+                ao[i] = frame.valid[i] ? detail::clamp_finite(ao[i], 0.0f, 1.0f) : 1.0f;
+            if (!bent.empty())
+                for (size_t i = i0; i < i1; ++i)
+                    detail::normalize_bent(bent, i);
+            if (want_direct)
+                for (size_t i = i0; i < i1; ++i) {
+                    if (!frame.valid[i])
+                        continue;
+                    float L[3] = {env_mean[0], env_mean[1], env_mean[2]};
+                    if (!env_constant) {
+                        // AO × the map pre-filtered over a cosine lobe's solid angle (π sr)
+                        // about the bent normal: the unoccluded directions' mean light, to
+                        // first order.
+                        const float b[3] = {bent[3 * i], bent[3 * i + 1], bent[3 * i + 2]};
+                        if (b[0] != 0 || b[1] != 0 || b[2] != 0) {
+                            double wd[3];
+                            frame.camera.camera_to_world_dir(b, wd);
+                            env.lookup(wd, kPi, L);
+                            ++row_count;
+                        }
+                    }
+                    for (int c = 0; c < 3; ++c)
+                        direct[3 * i + size_t(c)] = detail::clamp_finite(ao[i] * L[c], 0.0f, detail::kMaxLight);
                 }
-            }
-            for (int c = 0; c < 3; ++c)
-                direct[3 * i + size_t(c)] = detail::clamp_finite(ao[i] * L[c], 0.0f, detail::kMaxLight);
+            if (multibounce)
+                for (size_t i = i0; i < i1; ++i)
+                    if (frame.valid[i]) {
+                        float rho = (frame.albedo[3 * i] + frame.albedo[3 * i + 1] + frame.albedo[3 * i + 2]) / 3.0f;
+                        ao[i] = multibounce_ao(ao[i], rho);
+                    }
+            row_lookups[size_t(y)] = row_count;
         }
-    }
-
-    // The multibounce fit applies to the SSAO layer only (as in compute()): SSDO_direct
-    // above used the single-bounce visibility.
-    if (s.multibounce && !frame.albedo.empty())
-        for (size_t i = 0; i < n; ++i)
-            if (frame.valid[i]) {
-                float rho = (frame.albedo[3 * i] + frame.albedo[3 * i + 1] + frame.albedo[3 * i + 2]) / 3.0f;
-                ao[i] = multibounce_ao(ao[i], rho);
-            }
+    });
+    std::uint64_t lookups = 0;
+    for (std::uint64_t c : row_lookups)
+        lookups += c;
 
     Result r;
     r.width = W;
