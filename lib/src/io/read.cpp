@@ -763,22 +763,23 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     // whole camera, camera-space ones through its projection only.
     // The per-pixel errors are computed on every core a band of pixels at a time, then
     // summed in pixel order: the mean has the same bits as one pass would give.
-    // The last camera measured and its result: the fitted camera is measured to choose
-    // it and again for the report below, a pass over every foreground pixel each time.
-    struct LastError {
-        bool set = false;
+    // The cameras measured and their results: a fitted camera is measured to choose it
+    // and again for the report below, a pass over every foreground pixel each time.
+    struct Measured {
         Camera cam;
-        double mean = -1, mx = -1;
-    } last;
+        double mean, mx;
+    };
+    std::vector<Measured> measured;
     auto same_geometry = [](const Camera& a, const Camera& b) {
         return a.projection == b.projection && a.width == b.width && a.height == b.height && a.fx == b.fx &&
                a.fy == b.fy && a.cx == b.cx && a.cy == b.cy && a.world_to_camera == b.world_to_camera;
     };
     auto full_error = [&](const Camera& c, double& mean, double& mx) {
-        if (last.set && same_geometry(last.cam, c)) {
-            mean = last.mean, mx = last.mx;
-            return;
-        }
+        for (const Measured& m : measured)
+            if (same_geometry(m.cam, c)) {
+                mean = m.mean, mx = m.mx;
+                return;
+            }
         double sum = 0;
         size_t n = 0;
         mean = mx = -1;
@@ -813,6 +814,7 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         }
         if (n)
             mean = sum / double(n);
+        measured.push_back({c, mean, mx});
     };
     auto caller_camera = [&](const Mat4d& pose) {
         Camera c;
