@@ -67,8 +67,9 @@ void parallel_for_tiles(int width, int height, int tile_size, int nthreads,
     int ty = (height + tile_size - 1) / tile_size;
     // Tile k of the order parallel.h states: blocks of bw tile columns, left to right;
     // in a block, its tile rows top to bottom, each left to right. Every block but the
-    // last is bw wide.
-    const int bw = std::max(1, kTileBlockPixels / tile_size);
+    // last is bw wide. At most tx: then bw · ty ≤ tx · ty, which is an int (a narrow image
+    // of many 1-pixel tiles would overflow 512 · ty).
+    const int bw = std::min(tx, std::max(1, kTileBlockPixels / tile_size));
     run_jobs(tx * ty, nthreads, [&](int k) {
         const int block = k / (bw * ty), r = k % (bw * ty);
         const int w = std::min(bw, tx - block * bw);  // this block's width in tiles

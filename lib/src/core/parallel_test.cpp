@@ -99,6 +99,23 @@ TEST(Parallel, TilesGoDownAColumnBlockBeforeTheNext)
     static_assert(kTileBlockPixels == 16 * 32, "the blocks above are 16 tiles of 32 pixels");
 }
 
+TEST(Parallel, ManyRowsOfOnePixelTilesDoNotOverflow)
+{
+    // One column of 1-pixel tiles, 5 M rows: a block of 512 tile columns would make
+    // 512 · 5 M tiles a block, past an int. Every row once, in order on one thread. (The
+    // overflow happens to give the right tiles on this compiler; the sanitizer build,
+    // scripts/sanitize.sh, stops on it.)
+    const int H = 5000000;
+    int next = 0;
+    bool in_order = true;
+    parallel_for_tiles(1, H, 1, 1, [&](const Tile& t) {
+        in_order = in_order && t.y0 == next && t.x0 == 0 && t.x1 == 1 && t.y1 == t.y0 + 1;
+        ++next;
+    });
+    EXPECT_TRUE(in_order);
+    EXPECT_EQ(next, H);
+}
+
 TEST(Parallel, AnExceptionReachesTheCaller)
 {
     EXPECT_THROW(parallel_for(100, 1, 2,
