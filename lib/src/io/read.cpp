@@ -759,10 +759,6 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                 s.push_back(correspondence(i));
         return s;
     };
-    // The error reported is over every foreground pixel. World positions go through the
-    // whole camera, camera-space ones through its projection only.
-    // The per-pixel errors are computed on every core a band of pixels at a time, then
-    // summed in pixel order: the mean has the same bits as one pass would give.
     // The cameras measured and their results: a fitted camera is measured to choose it
     // and again for the report below, a pass over every foreground pixel each time.
     struct Measured {
@@ -774,6 +770,10 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         return a.projection == b.projection && a.width == b.width && a.height == b.height && a.fx == b.fx &&
                a.fy == b.fy && a.cx == b.cx && a.cy == b.cy && a.world_to_camera == b.world_to_camera;
     };
+    // The error reported is over every foreground pixel. World positions go through the
+    // whole camera, camera-space ones through its projection only.
+    // The per-pixel errors are computed on every core a band of pixels at a time, then
+    // summed in pixel order: the mean has the same bits as one pass would give.
     auto full_error = [&](const Camera& c, double& mean, double& mx) {
         for (const Measured& m : measured)
             if (same_geometry(m.cam, c)) {
