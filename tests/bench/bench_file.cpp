@@ -125,12 +125,16 @@ int main(int argc, char** argv)
                 std::thread::hardware_concurrency());
 
     const ssdo::Environment sky = ssdo::Environment::constant(0.6f, 0.7f, 0.9f);
+    // The map of --env into e, or a message (the Status names the file) and false.
+    auto load_map = [&](ssdo::Environment& e) {
+        const ssdo::Status st = ssdo::Environment::load(env_path, up, 0.0f, e);
+        if (!st)
+            std::fprintf(stderr, "ssdo_bench_file: %s\n", st.message().c_str());
+        return bool(st);
+    };
     ssdo::Environment map;
-    if (!env_path.empty())
-        if (ssdo::Status st = ssdo::Environment::load(env_path, up, 0.0f, map); !st) {
-            std::fprintf(stderr, "ssdo_bench_file: %s\n", st.message().c_str());  // names the file
-            return 1;
-        }
+    if (!env_path.empty() && !load_map(map))
+        return 1;
     ssdo::Result result;
     auto run = [&](const char* key, unsigned effects, const ssdo::Environment& env) {
         ssdo::Settings s = base;
@@ -158,10 +162,8 @@ int main(int argc, char** argv)
                   runs, [&] { return bool(ssdo::compute(result, frame, fresh, s, threads)); },
                   [&] {
                       fresh = ssdo::Environment();
-                      if (ssdo::Status st = ssdo::Environment::load(env_path, up, 0.0f, fresh); !st) {
-                          std::fprintf(stderr, "ssdo_bench_file: reloading: %s\n", st.message().c_str());
+                      if (!load_map(fresh))
                           std::exit(1);
-                      }
                   }));
         run("compute.ao+direct.map", ssdo::kEffectAO | ssdo::kEffectDirect, map);
         run("compute.all.map", ssdo::kEffectAll, map);
