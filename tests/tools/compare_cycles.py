@@ -4,18 +4,28 @@
 # passes are pixel-filtered and its geometry passes are not, so pixels within 2 px of a
 # depth discontinuity (silhouettes) and background pixels are left out.
 # Usage: /usr/bin/python3 tests/tools/compare_cycles.py OUT.exr [--json]
+# (OUT.exr: ssdo's output with the fixture's passes passed through, as ssdo writes it.)
 import sys, json
 import numpy as np
 import OpenImageIO as oiio
 
 def load(path):
+    # Every part's channels (ssdo writes its layers to part 0 and passes the input's
+    # parts through after it); a name seen twice keeps its first part.
     inp = oiio.ImageInput.open(path)
     if inp is None:
         sys.exit("cannot open " + path)
-    names = list(inp.spec().channelnames)
-    px = inp.read_image("float")
+    names, planes, sub = [], [], 0
+    while inp.seek_subimage(sub, 0):
+        spec = inp.spec()
+        px = inp.read_image(sub, 0, 0, spec.nchannels, "float")
+        for c, n in enumerate(spec.channelnames):
+            if n not in names:
+                names.append(n)
+                planes.append(px[..., c])
+        sub += 1
     inp.close()
-    return names, px
+    return names, np.stack(planes, -1)
 
 names, px = load(sys.argv[1])
 ch = lambda n: px[..., names.index(n)]
