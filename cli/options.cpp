@@ -93,6 +93,18 @@ const std::vector<OptionDef>& table()
          [](Options& o, const std::string& v) { return parse_float(v, o.settings.bias, "--bias"); }},
         {"--range-check", "F", fmt(d.range_check), "occluders farther than F·radius in front do not occlude",
          [](Options& o, const std::string& v) { return parse_float(v, o.settings.range_check, "--range-check"); }},
+        {"--thickness", "auto|W", "auto",
+         "how thick depth-buffer surfaces are: as wide as they look (auto), or W world units",
+         [](Options& o, const std::string& v) {
+             if (v == "auto") {
+                 o.settings.thickness = 0.0f;
+                 return std::string();
+             }
+             std::string err = parse_float(v, o.settings.thickness, "--thickness");
+             if (err.empty() && !(o.settings.thickness > 0))
+                 err = "--thickness takes auto or a positive width in world units, got '" + v + "'";
+             return err;
+         }},
         {"--sender-area", "auto|paper|A", "auto",
          "bounce sender area: matched to the sampling (auto), the paper's π·r²/N, or A world units²",
          [](Options& o, const std::string& v) {

@@ -61,12 +61,17 @@ struct Settings {
     /// least `bias · radius` in front of it (suppresses self-occlusion on flat, tessellated
     /// or noisy surfaces). Range [0, 1]. Default 0.02.
     float bias = 0.02f;
-    /// Range check, the depth buffer's thickness model: a surface occludes a sample point
-    /// only if it lies less than `range_check · radius` in front of it, i.e. every
-    /// visible surface is taken to be that thick (farther in front, it is a distant
-    /// surface, not a neighbour). In units of radius. Range [0.1, 1e6]. Default 1 (tuned
-    /// on the Cycles fixture: SSAO RMSE 0.022 against 0.054 with 4).
+    /// Range check: a surface occludes a sample point only if it lies less than
+    /// `range_check · radius` in front of it (farther in front, it is a distant surface,
+    /// not a neighbour); also the most any surface is taken to be thick. In units of
+    /// radius. Range [0.1, 1e6]. Default 1.
     float range_check = 1.0f;
+    /// Thickness of the depth buffer's surfaces, in world units: a surface occludes a
+    /// sample point only where the point lies behind it by less than this (plus the
+    /// bias). 0 = auto: each surface is taken to be as thick as it is wide in the image
+    /// (a pole 5 cm wide is 5 cm thick, a wall as thick as range_check · radius), see
+    /// docs/thickness.md. Range 0 or (0, 1e30]. Default 0 (auto).
+    float thickness = 0.0f;
     /// How the bounce's sender area A_s of eq. (2) is chosen.
     enum class SenderArea {
         /// Matched to the sampling density: ssdo's senders are found by cosine-distributed

@@ -71,6 +71,8 @@ Status Settings::validate() const
         return Status::Error(range_error("bias", bias, "[0, 1]"));
     if (!in_range(range_check, 0.1f, 1e6f))
         return Status::Error(range_error("range_check", range_check, "[0.1, 1e6]"));
+    if (!in_range(thickness, 0.0f, 1e30f))
+        return Status::Error(range_error("thickness", thickness, "0 (auto) or (0, 1e30]"));
     if (sender_mode == SenderArea::Fixed && !(std::isfinite(sender_area) && sender_area > 0 && sender_area <= 1e30f))
         return Status::Error(range_error("sender_area", sender_area, "(0, 1e30]"));
     if ((effects & kEffectAll) == 0 || (effects & ~unsigned(kEffectAll)) != 0)
@@ -97,7 +99,8 @@ std::string Settings::to_string() const
        << " effects=" << format_effects(effects) << " radius=" << radius << " samples=" << samples
        << " interleave=" << interleave << " line_steps=" << line_steps << " blur=" << (blur ? 1 : 0)
        << " blur_radius=" << blur_radius << " blur_depth_tolerance=" << blur_depth_tolerance
-       << " bias=" << bias << " range_check=" << range_check << " sender_area="
+       << " bias=" << bias << " range_check=" << range_check
+       << " thickness=" << (thickness > 0 ? std::to_string(thickness) : std::string("auto")) << " sender_area="
        << (sender_mode == SenderArea::Auto ? std::string("auto")
                                            : sender_mode == SenderArea::Paper ? std::string("paper")
                                                                               : std::to_string(sender_area))

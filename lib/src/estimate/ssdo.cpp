@@ -14,6 +14,7 @@
 #include "estimate/horizon.h"
 #include "estimate/kernels.h"
 #include "estimate/sampling.h"
+#include "estimate/thickness.h"
 #include "estimate/tile_skip.h"
 #include "filter/blur.h"
 #include "peel/ray_visibility.h"
@@ -54,9 +55,11 @@ constexpr float kPi = 3.14159265358979323846f;
 // instead of three (valid flag, position, normal: the tests land all over the radius,
 // and on a 1080p frame those arrays are far larger than the caches). sz is the camera
 // z of the pixel's point (NaN for background: every comparison with it fails, so the
-// test needs no valid flag), n its normal, d = dot(S, n) its tangent plane's offset.
+// test needs no valid flag), n its normal, d = dot(S, n) its tangent plane's offset,
+// th the depth the solid behind it reaches past the bias (its thickness, thickness.h,
+// plus bias·r).
 struct DepthTexel {
-    float sz, nx, ny, nz, d;
+    float sz, nx, ny, nz, d, th;
 };
 
 // What the bounce reads of a sender pixel besides its DepthTexel (which holds its S.z and
@@ -136,8 +139,10 @@ struct Context {
 // plane of the pixel's point, intersected with Q's own view ray, so that flat surfaces
 // are reconstructed exactly between pixel centres (no self-occlusion on planes, even at
 // grazing angles). Distances are camera depths (−z): an occluder counts only if Q lies
-// more than bias·r behind it and the pixel's point is less than range_check·r in front
-// of Q — nearer is noise, farther is a distant surface (the range check / thickness).
+// more than bias·r behind it but less than bias·r + its thickness (th: the solid behind
+// a depth-buffer surface ends there, thickness.h), and the pixel's point is less than
+// range_check·r in front of Q (farther is a distant surface). Where the tangent plane
+// is grazing, Q's depth behind the pixel's point stands for its depth behind the plane.
 // Kept in float and free of branches (both sides of every choice are computed, then
 // selected): it runs samples × line steps times per pixel, and its outcomes are close to
 // random, so branches would mostly mispredict.
@@ -157,17 +162,22 @@ inline bool test_at(const Context& cx, float qx, float qy, float qz, const Depth
     // Grazing tangent plane (near a horizon or a silhouette): the intersection is
     // ill-conditioned, so ask only which side of the plane Q is on.
     const bool side = qn - st.d < -bias;
-    bool hit;
+    bool cond;
+    float behind;
     if constexpr (Ortho) {
         // Q's ray is (q.x, q.y, z): it meets the tangent plane at depth ds.
         const float ds = -(st.d - st.nx * qx - st.ny * qy) / st.nz;
-        hit = st.nz * st.nz > 0.01f ? dq - ds > bias : side;
+        cond = st.nz * st.nz > 0.01f;
+        behind = dq - ds;
     } else {
         // Q's ray is t·q (Q at t = 1): it meets the tangent plane at t_s.
         const float ts = st.d / qn;
-        hit = qn * qn > 0.01f * (qx * qx + qy * qy + qz * qz) ? (1.0f - ts) * dq > bias : side;
+        cond = qn * qn > 0.01f * (qx * qx + qy * qy + qz * qz);
+        behind = (1.0f - ts) * dq;
     }
-    return in_range & hit;
+    const bool hit = cond ? behind > bias : side;
+    const bool within = (cond ? behind : gap) < st.th;
+    return in_range & hit & within;
 }
 
 // Samples on a line (K steps per direction): the segment [0, r] along ω is tested at K
@@ -565,6 +575,7 @@ inline F4 operator|(F4 a, F4 b) { return {_mm_or_ps(a.v, b.v)}; }
 inline F4 operator^(F4 a, F4 b) { return {_mm_xor_ps(a.v, b.v)}; }
 inline F4 and_not(F4 a, F4 b) { return {_mm_andnot_ps(a.v, b.v)}; }  // ~a & b
 inline F4 max_of(F4 a, F4 b) { return {_mm_max_ps(a.v, b.v)}; }      // a > b ? a : b (b if NaN)
+inline F4 min_of(F4 a, F4 b) { return {_mm_min_ps(a.v, b.v)}; }      // a < b ? a : b (b if NaN)
 inline F4 operator<(F4 a, F4 b) { return {_mm_cmplt_ps(a.v, b.v)}; }
 inline F4 operator>(F4 a, F4 b) { return {_mm_cmpgt_ps(a.v, b.v)}; }
 inline F4 operator>=(F4 a, F4 b) { return {_mm_cmpge_ps(a.v, b.v)}; }
@@ -579,14 +590,15 @@ inline void store_pixel_index(std::int64_t* dst, F4 ok, F4 px, F4 py, int W)
     _mm_store_si128(reinterpret_cast<__m128i*>(dst + 2),
                     _mm_add_epi64(_mm_unpackhi_epi64(row02, row13), _mm_unpackhi_epi32(ix, zero)));
 }
-// The lanes' texels as (sz, nx, ny, nz) and d vectors.
-inline void load_texels(const DepthTexel* const* t, F4& sz, F4& nx, F4& ny, F4& nz, F4& d)
+// The lanes' texels as (sz, nx, ny, nz), d and th vectors.
+inline void load_texels(const DepthTexel* const* t, F4& sz, F4& nx, F4& ny, F4& nz, F4& d, F4& th)
 {
     __m128 r0 = _mm_loadu_ps(&t[0]->sz), r1 = _mm_loadu_ps(&t[1]->sz);
     __m128 r2 = _mm_loadu_ps(&t[2]->sz), r3 = _mm_loadu_ps(&t[3]->sz);
     _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
     sz = {r0}, nx = {r1}, ny = {r2}, nz = {r3};
     d = {_mm_setr_ps(t[0]->d, t[1]->d, t[2]->d, t[3]->d)};
+    th = {_mm_setr_ps(t[0]->th, t[1]->th, t[2]->th, t[3]->th)};
 }
 #endif
 
@@ -606,6 +618,7 @@ SSDO_TARGET_AVX2 inline F8 operator|(F8 a, F8 b) { return {_mm256_or_ps(a.v, b.v
 SSDO_TARGET_AVX2 inline F8 operator^(F8 a, F8 b) { return {_mm256_xor_ps(a.v, b.v)}; }
 SSDO_TARGET_AVX2 inline F8 and_not(F8 a, F8 b) { return {_mm256_andnot_ps(a.v, b.v)}; }
 SSDO_TARGET_AVX2 inline F8 max_of(F8 a, F8 b) { return {_mm256_max_ps(a.v, b.v)}; }
+SSDO_TARGET_AVX2 inline F8 min_of(F8 a, F8 b) { return {_mm256_min_ps(a.v, b.v)}; }
 // The SSE2 compares' predicates: ordered, false when either side is NaN.
 SSDO_TARGET_AVX2 inline F8 operator<(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OS)}; }
 SSDO_TARGET_AVX2 inline F8 operator>(F8 a, F8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OS)}; }
@@ -623,7 +636,7 @@ SSDO_TARGET_AVX2 inline void store_pixel_index(std::int64_t* dst, F8 ok, F8 px, 
                        _mm256_add_epi64(_mm256_mul_epu32(_mm256_cvtepu32_epi64(iy1), vW), _mm256_cvtepu32_epi64(ix1)));
 }
 // Lanes 0–3 in the low halves, 4–7 in the high halves, transposed within the halves.
-SSDO_TARGET_AVX2 inline void load_texels(const DepthTexel* const* t, F8& sz, F8& nx, F8& ny, F8& nz, F8& d)
+SSDO_TARGET_AVX2 inline void load_texels(const DepthTexel* const* t, F8& sz, F8& nx, F8& ny, F8& nz, F8& d, F8& th)
 {
     const __m256 r0 = _mm256_set_m128(_mm_loadu_ps(&t[4]->sz), _mm_loadu_ps(&t[0]->sz));
     const __m256 r1 = _mm256_set_m128(_mm_loadu_ps(&t[5]->sz), _mm_loadu_ps(&t[1]->sz));
@@ -636,21 +649,24 @@ SSDO_TARGET_AVX2 inline void load_texels(const DepthTexel* const* t, F8& sz, F8&
     ny = {_mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(1, 0, 1, 0))};
     nz = {_mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(3, 2, 3, 2))};
     d = {_mm256_setr_ps(t[0]->d, t[1]->d, t[2]->d, t[3]->d, t[4]->d, t[5]->d, t[6]->d, t[7]->d)};
+    th = {_mm256_setr_ps(t[0]->th, t[1]->th, t[2]->th, t[3]->th, t[4]->th, t[5]->th, t[6]->th, t[7]->th)};
 }
 #endif
 
 #if SSDO_SSE2
 // Where each point's depth test looks: its pixel, or off screen when the depth buffer
-// knows nothing there (behind the camera, outside the frame or NaN: call it open). Returns
-// the on-screen bits (past c.n: garbage) and prefetches the texels. Lanes past the chunk's
-// end hold an earlier point's pixel: a harmless prefetch.
+// knows nothing there (behind the camera or NaN: call it open). A point past the frame's
+// edge looks at the nearest border pixel, whose surface is taken to go on as its tangent
+// plane (the border rule, docs/thickness.md: the test intersects Q's own ray with that
+// plane). Returns the on-screen bits (past c.n: garbage) and prefetches the texels. Lanes
+// past the chunk's end hold an earlier point's pixel: a harmless prefetch.
 template <class V, bool Ortho>
 std::uint64_t locate_points_v(const Context& cx, Chunk& c)
 {
     std::uint64_t on = 0;
     const V sign = V::set1(-0.0f), zero = V::set1(0.0f), one = V::set1(1.0f);
     const V vcx = V::set1(cx.cx), vcy = V::set1(cx.cy), vfx = V::set1(cx.fx), vfy = V::set1(cx.fy);
-    const V vw = V::set1(cx.width_f), vh = V::set1(cx.height_f);
+    const V vw1 = V::set1(cx.width_f - 1.0f), vh1 = V::set1(cx.height_f - 1.0f);
     for (int p = 0; p < c.n; p += V::N) {
         const V qx = V::load(&c.qx[p]), qy = V::load(&c.qy[p]), qz = V::load(&c.qz[p]);
         const V dq = qz ^ sign;
@@ -658,14 +674,16 @@ std::uint64_t locate_points_v(const Context& cx, Chunk& c)
         if constexpr (Ortho) {
             px = vcx + vfx * qx;
             py = vcy - vfy * qy;
-            ok = px >= zero;
+            ok = px >= px;  // not NaN
         } else {
             const V inv = one / dq;
             px = vcx + (vfx * qx) * inv;
             py = vcy - (vfy * qy) * inv;
-            ok = (dq > zero) & (px >= zero);  // dq > 0: in front of the camera
+            ok = (dq > zero) & (px >= px);  // dq > 0: in front of the camera
         }
-        ok = ok & ((py >= zero) & ((px < vw) & (py < vh)));
+        ok = ok & (py >= py);
+        px = min_of(max_of(px, zero), vw1);  // the border rule
+        py = min_of(max_of(py, zero), vh1);
         on |= std::uint64_t(lane_mask(ok)) << p;
         store_pixel_index(&c.idx[p], ok, px, py, cx.frame.width);  // off screen: pixel 0, masked
         for (int l = 0; l < V::N; ++l)
@@ -689,8 +707,8 @@ std::uint64_t test_points_v(const Context& cx, const Chunk& c)
         const DepthTexel* t[V::N];
         for (int l = 0; l < V::N; ++l)
             t[l] = &cx.texels[size_t(c.idx[p + l])];
-        V sz, nx, ny, nz, d;
-        load_texels(t, sz, nx, ny, nz, d);
+        V sz, nx, ny, nz, d, th;
+        load_texels(t, sz, nx, ny, nz, d, th);
         const V qx = V::load(&c.qx[p]), qy = V::load(&c.qy[p]), qz = V::load(&c.qz[p]);
         const V dq = qz ^ sign;
         const V gap = dq + sz;
@@ -699,18 +717,20 @@ std::uint64_t test_points_v(const Context& cx, const Chunk& c)
         const V bias = max_of(ulp * and_not(sign, dq), bias_dist);
         const V qn = ((qx * nx) + (qy * ny)) + (qz * nz);
         const V side = (qn - d) < (bias ^ sign);
-        V cond, hit;
+        V cond, behind;
         if constexpr (Ortho) {
             const V ds = (((d - (nx * qx)) - (ny * qy)) ^ sign) / nz;
             cond = (nz * nz) > graze;
-            hit = (dq - ds) > bias;
+            behind = dq - ds;
         } else {
             const V ts = d / qn;
             const V q2 = ((qx * qx) + (qy * qy)) + (qz * qz);
             cond = (qn * qn) > (graze * q2);
-            hit = ((one - ts) * dq) > bias;
+            behind = (one - ts) * dq;
         }
-        const V o = in_range & ((cond & hit) | and_not(cond, side));
+        const V hit = behind > bias;
+        const V within = ((cond & (behind < th)) | and_not(cond, gap < th));
+        const V o = (in_range & within) & ((cond & hit) | and_not(cond, side));
         occ |= std::uint64_t(lane_mask(o)) << p;
     }
     return occ;
@@ -740,7 +760,9 @@ std::uint64_t locate_points(const Context& cx, Chunk& c)
             py = cx.cy - cx.fy * c.qy[p] * inv;
             ok = dq > 0;  // behind the camera: nothing on screen can hide it
         }
-        ok = ok && px >= 0 && py >= 0 && px < cx.width_f && py < cx.height_f;
+        ok = ok && px == px && py == py;
+        px = std::min(std::max(px, 0.0f), cx.width_f - 1.0f);  // the border rule
+        py = std::min(std::max(py, 0.0f), cx.height_f - 1.0f);
         const int ix = int(ok ? px : 0.0f), iy = int(ok ? py : 0.0f);
         c.idx[p] = std::int64_t(iy) * W + std::int64_t(ix);
         on |= std::uint64_t(ok) << p;
@@ -1266,14 +1288,16 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     detail::TileSkip skip;
     skip.init(frame, s, env, cx.want_direct, cx.rays != nullptr, tile);
 
-    // The frame packed for the depth tests (20 bytes a pixel; the ray-cast path does not
+    // The frame packed for the depth tests (24 bytes a pixel; the ray-cast path does not
     // test depths), in rows; after each band of a tile's height, its tiles' skip
     // statistics, from the positions and normals just read (in cache: a pass of their
     // own read them from memory again, ~11 ms a 1080p frame on one core). Each band is
     // gathered by the chunk its first row is in.
     TexelBuffer<DepthTexel> texels;
     TexelBuffer<SenderTexel> senders;
+    std::vector<float> thick;  // the thickness model (thickness.h), folded into the texels
     if (!cx.rays) {
+        detail::infer_thickness(thick, frame, s.thickness, cx.range_dist, nthreads);
         texels.allocate(n);
         if (cx.want_indirect)
             senders.allocate(n);
@@ -1284,12 +1308,12 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                 for (size_t i = size_t(y0) * size_t(W); i < size_t(y1) * size_t(W); ++i) {
                     DepthTexel& t = texels[i];
                     if (!frame.valid[i]) {
-                        t = DepthTexel{nan, 0, 0, 0, 0};
+                        t = DepthTexel{nan, 0, 0, 0, 0, 0};
                         continue;
                     }
                     const glm::vec3 S(frame.position[3 * i], frame.position[3 * i + 1], frame.position[3 * i + 2]);
                     const glm::vec3 NS(frame.normal[3 * i], frame.normal[3 * i + 1], frame.normal[3 * i + 2]);
-                    t = DepthTexel{S.z, NS.x, NS.y, NS.z, glm::dot(S, NS)};
+                    t = DepthTexel{S.z, NS.x, NS.y, NS.z, glm::dot(S, NS), thick[i] + cx.bias_dist};
                     if (cx.want_indirect)
                         senders[i] =
                             SenderTexel{S.x, S.y, frame.direct[3 * i], frame.direct[3 * i + 1], frame.direct[3 * i + 2]};
@@ -1346,6 +1370,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
         tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)] = cnt;
     });
     texels.release();  // not needed past the estimate: lower peak memory
+    std::vector<float>().swap(thick);
     senders.release();
     cx.senders = nullptr;
     cx.texels = nullptr;

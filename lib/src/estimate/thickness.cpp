@@ -1,0 +1,114 @@
+// SPDX-License-Identifier: Apache-2.0
+// The thickness prior of the depth-buffer occluders (thickness.h; docs/thickness.md).
+#include "estimate/thickness.h"
+
+#include "core/parallel.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace ssdo {
+namespace detail {
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// One row or column of the frame: pixel k is index base + k·stride.
+struct Line {
+    const Frame& f;
+    size_t base, stride;
+    int count;
+    size_t at(int k) const { return base + size_t(k) * stride; }
+    float depth(int k) const { return -f.position[3 * at(k) + 2]; }
+    bool valid(int k) const { return f.valid[at(k)] != 0; }
+};
+
+// Neighbours a and b lie on one surface unless the depth jumps between them by more
+// than kThicknessEdgeJump of the nearer one. (A surface seen at a grazing angle can
+// step by more than that between pixels; such a false edge only ever makes the nearer
+// side look like a silhouette and the farther side hidden, so a receding surface keeps
+// one open end and stays thick. Only a run that is nearer than both of its neighbours —
+// a local minimum of the depth, which is what a thin thing in front of a background
+// is — gets a finite width.)
+inline bool continuous(float da, float db)
+{
+    return std::fabs(db - da) <= kThicknessEdgeJump * std::min(da, db);
+}
+
+// Writes, for every foreground pixel of the line, the width of its surface along the
+// line (+inf where an end is unknown), through out(i, width).
+template <class Out>
+void line_widths(const Line& L, Out&& out)
+{
+    const Frame& f = L.f;
+    int k = 0;
+    while (k < L.count) {
+        if (!L.valid(k)) {
+            ++k;
+            continue;
+        }
+        const int s = k;
+        while (k + 1 < L.count && L.valid(k + 1) && continuous(L.depth(k), L.depth(k + 1)))
+            ++k;
+        const int e = k;
+        // An end is a silhouette where the pixel beyond is background or farther; the
+        // frame's edge and a nearer pixel (the surface goes on behind it) are unknown ends.
+        const bool closed_s = s > 0 && (!L.valid(s - 1) || L.depth(s - 1) > L.depth(s));
+        const bool closed_e = e + 1 < L.count && (!L.valid(e + 1) || L.depth(e + 1) > L.depth(e));
+        float w = kInf;
+        if (closed_s && closed_e) {
+            const float* ps = &f.position[3 * L.at(s)];
+            const float* pe = &f.position[3 * L.at(e)];
+            const float dx = pe[0] - ps[0], dy = pe[1] - ps[1], dz = pe[2] - ps[2];
+            w = std::sqrt(dx * dx + dy * dy + dz * dz);
+        }
+        for (int j = s; j <= e; ++j)
+            out(L.at(j), w);
+        k = e + 1;
+    }
+}
+
+}  // namespace
+
+void infer_thickness(std::vector<float>& dst, const Frame& frame, float constant, float cap, int nthreads)
+{
+    const int W = frame.width, H = frame.height;
+    const size_t n = frame.pixels();
+    dst.assign(n, 0.0f);
+    if (constant > 0) {
+        for (size_t i = 0; i < n; ++i)
+            if (frame.valid[i])
+                dst[i] = constant;
+        return;
+    }
+    const bool ortho = frame.camera.projection == Camera::Projection::Orthographic;
+    const float fx = float(frame.camera.fx), fy = float(frame.camera.fy);
+    // A pixel's footprint on a surface facing the camera, along x and y.
+    auto footprint = [&](size_t i, float f) { return ortho ? 1.0f / f : -frame.position[3 * i + 2] / f; };
+
+    // Rows: the row's width plus the pixel's footprint along x.
+    parallel_for(H, row_grain(W), nthreads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y)
+            line_widths(Line{frame, size_t(y) * size_t(W), 1, W},
+                        [&](size_t i, float w) { dst[i] = w + footprint(i, fx); });
+    });
+    // Columns: the smaller of the two, clamped to [footprint, cap]. Each column is read
+    // and written by one job only.
+    parallel_for(W, std::max(1, row_grain(H)), nthreads, [&](int x0, int x1) {
+        for (int x = x0; x < x1; ++x)
+            line_widths(Line{frame, size_t(x), size_t(W), H}, [&](size_t i, float w) {
+                const float fpx = footprint(i, fx), fpy = footprint(i, fy);
+                const float t = std::min(dst[i], w + fpy);
+                dst[i] = std::min(cap, std::max(std::min(fpx, fpy), t));
+            });
+    });
+    // A non-finite footprint (a position at inf survived classification) is no thickness.
+    for (size_t i = 0; i < n; ++i)
+        if (!std::isfinite(dst[i]))
+            dst[i] = frame.valid[i] ? cap : 0.0f;
+}
+
+}  // namespace detail
+}  // namespace ssdo

@@ -1,0 +1,35 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+// The depth buffer's thickness model, shared by every estimator (SSDO's point tests,
+// GTAO, the visibility bitmask): how far the solid behind each visible surface point
+// reaches along the view ray. A depth-buffer surface occludes a test point only where
+// the point lies behind it by more than the bias and less than the bias plus this
+// thickness. Derivation, constants and failure modes: docs/thickness.md.
+#include <ssdo/frame.h>
+
+#include <vector>
+
+namespace ssdo {
+namespace detail {
+
+/// A jump of the depth between neighbouring pixels by more than this fraction of the
+/// nearer depth is an edge: the nearer side is a silhouette (the surface ends there),
+/// the farther side is hidden (its surface goes on behind the nearer one).
+constexpr float kThicknessEdgeJump = 0.025f;
+
+/// Per-pixel thickness in camera depth units (background pixels: 0), written to dst over
+/// the frame's data window.
+/// - constant > 0: every surface is `constant` thick (`--thickness W`).
+/// - constant == 0 (auto): a surface is taken to be as thick as it is wide. Along each
+///   row and column the surface a pixel belongs to is followed to its ends; where both
+///   ends are silhouettes (the neighbour beyond is farther, or background) it is a thin
+///   thing — a pole, a slat, a leg — and its width is the 3D distance between its ends
+///   plus a pixel's footprint. The thickness is the smaller of the row's and the
+///   column's width. A surface that leaves the frame or goes behind something nearer
+///   has no known end in that direction: as wide as the cap.
+/// The result is at most `cap` (Settings::range_check · radius) and at least one pixel's
+/// footprint. Deterministic on any thread count (each row and column is its own job).
+void infer_thickness(std::vector<float>& dst, const Frame& frame, float constant, float cap, int nthreads);
+
+}  // namespace detail
+}  // namespace ssdo
