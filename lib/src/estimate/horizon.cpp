@@ -12,9 +12,11 @@
 // (N·ω = ‖n_p‖ cos(θ − n) on the slice, |sin θ| dθ dφ is the solid angle.) The two
 // estimators differ in how they find V(θ) from the depth buffer: GTAO assumes a height
 // field (everything below the highest sample, the horizon, is occluded); the bitmask
-// gives every surface a constant thickness and marks the occluded part of the slice in
-// 32 sectors, so light passes behind thin occluders. Both see a sample as its view-ray
-// column of that thickness clipped to the ball of radius r (see the horizon search).
+// gives every surface a thickness (the paper's is constant; here it is the thickness
+// model compute() uses, estimate/thickness.h) and marks the occluded part of the slice
+// in 32 sectors, so light passes behind thin occluders. Both see a sample as its
+// view-ray column of that thickness clipped to the ball of radius r (see the horizon
+// search).
 // Equation numbers are those of the ATVI-TR-16-01 technical report as we read it: eq. 2–3
 // the slice form, eq. 4 the horizon search, eq. 5 the clamp to the normal hemisphere,
 // eq. 7 the inner integral, eq. 10 the multibounce fit (compute.h).
@@ -23,6 +25,7 @@
 #include "core/huge_pages.h"
 #include "estimate/compose.h"
 #include "estimate/horizon.h"
+#include "estimate/thickness.h"
 
 #include "core/parallel.h"
 #include "estimate/sampling.h"
@@ -121,7 +124,8 @@ struct Context {
     bool bitmask;
     bool need_bent;
     int spp, M;
-    float radius, search, search2, bias_dist, thickness;
+    float radius, search, search2, bias_dist;
+    const float* thick = nullptr;  // per pixel: the thickness model (thickness.h)
     float falloff_end, falloff_inv;  // GTAO: weight = clamp((falloff_end − d)·falloff_inv, 0, 1)
     bool ortho;
     float fx, fy, cx, cy, width_f, height_f;
@@ -141,6 +145,27 @@ struct SliceResult {
     float total = 0;      // the same with V = 1 (the unoccluded slice)
     glm::vec3 bent{0.0f};
 };
+
+// The border rule: where the view ray through screen point (qx, qy), past the frame's
+// edge, meets the tangent plane of border pixel q. False where the ray grazes the plane
+// or meets it behind the camera.
+bool border_point(const Context& cx, const Frame& f, size_t q, float qx, float qy, glm::vec3& out)
+{
+    const glm::vec3 S(f.position[3 * q], f.position[3 * q + 1], f.position[3 * q + 2]);
+    const glm::vec3 Nq(f.normal[3 * q], f.normal[3 * q + 1], f.normal[3 * q + 2]);
+    const float u = (qx - cx.cx) / cx.fx, v = (cx.cy - qy) / cx.fy;
+    // The ray o + t·dir: from the camera's centre (perspective) or the image plane (ortho).
+    const glm::vec3 o = cx.ortho ? glm::vec3(u, v, 0.0f) : glm::vec3(0.0f);
+    const glm::vec3 dir = cx.ortho ? glm::vec3(0.0f, 0.0f, -1.0f) : glm::vec3(u, v, -1.0f);
+    const float den = glm::dot(Nq, dir);
+    if (!(den * den > 0.01f * glm::dot(dir, dir) * glm::dot(Nq, Nq)))
+        return false;
+    const float t = glm::dot(Nq, S - o) / den;
+    if (!(t > 0) || !std::isfinite(t))
+        return false;
+    out = o + t * dir;
+    return true;
+}
 
 void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cnt)
 {
@@ -223,19 +248,26 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
                     float u = (float(j) + jitter) / float(K);
                     float off = 1.0f + u * (r_px - 1.0f);
                     float qx = px_c + sigma * off * dx, qy = py_c + sigma * off * dy;
-                    if (!(qx >= 0 && qy >= 0 && qx < cx.width_f && qy < cx.height_f))
-                        break;  // off screen, and farther steps are too
-                    const size_t q = size_t(int(qy)) * W + size_t(int(qx));
+                    if (!(qx == qx && qy == qy))
+                        break;
+                    // Past the frame's edge, the nearest border pixel's surface goes on as
+                    // its tangent plane (the border rule, docs/thickness.md): the sample
+                    // is where the step's view ray meets that plane.
+                    const bool inside = qx >= 0 && qy >= 0 && qx < cx.width_f && qy < cx.height_f;
+                    const float bx = std::clamp(qx, 0.0f, cx.width_f - 1.0f), by = std::clamp(qy, 0.0f, cx.height_f - 1.0f);
+                    const size_t q = size_t(by) * W + size_t(bx);
                     ++tests;
                     if (q == i || !f.valid[q])
                         continue;  // the background never occludes
-                    const glm::vec3 Sp(f.position[3 * q], f.position[3 * q + 1], f.position[3 * q + 2]);
+                    glm::vec3 Sp(f.position[3 * q], f.position[3 * q + 1], f.position[3 * q + 2]);
+                    if (!inside && !border_point(cx, f, q, qx, qy, Sp))
+                        continue;
                     const glm::vec3 D = Sp - P;
                     // The sample stands for its view-ray column: the surface point and,
                     // behind it (away from the camera, along −V), the solid the depth buffer
-                    // cannot see, `thickness` = range_check·r deep (the bitmask's constant
-                    // thickness; for GTAO a height field made finite by the same range
-                    // check as compute()'s). What occludes within r is the part of that
+                    // cannot see, as deep as the thickness model says (thickness.h, plus
+                    // the bias, as compute()'s test: the bitmask's thickness, and GTAO's
+                    // height field made finite). What occludes within r is the part of that
                     // column inside the ball of radius r around P: with D = S − P,
                     // a = D·V and p² = |D|² − a² (the column's squared distance from P),
                     // the column point S − tV lies within r for t ∈ [a − w, a + w],
@@ -257,7 +289,7 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
                             continue;  // beyond r and behind P: its column leaves the ball
                         t_front = a_v - w_ball;
                     }
-                    const float t_back = std::min(cx.thickness, a_v + w_ball);
+                    const float t_back = std::min(cx.thick[q] + cx.bias_dist, a_v + w_ball);
                     if (!(t_back >= t_front))
                         continue;  // the slab ends before it reaches the ball
                     const glm::vec3 F = D - t_front * V;  // the column's first point within r
@@ -407,7 +439,9 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
     cx.falloff_end = cx.search;
     cx.falloff_inv = kGtaoFalloff > 0 ? 1.0f / (kGtaoFalloff * s.radius) : 3.0e38f;
     cx.bias_dist = s.bias * s.radius;
-    cx.thickness = s.range_check * s.radius;
+    std::vector<float> thick;
+    detail::infer_thickness(thick, frame, s.thickness, s.range_check * s.radius, nthreads);
+    cx.thick = thick.data();
     cx.ortho = frame.camera.projection == Camera::Projection::Orthographic;
     cx.fx = float(frame.camera.fx), cx.fy = float(frame.camera.fy);
     cx.cx = float(frame.camera.cx - frame.origin_x), cx.cy = float(frame.camera.cy - frame.origin_y);

@@ -19,11 +19,11 @@
 //                from 1 pixel to the projected radius of r
 //   blur, blur_radius, blur_depth_tolerance   the same geometry-aware blur as SSDO
 //   bias         a sample counts only if it lies more than bias·r above the tangent plane
-//   range_check  the thickness of every visible surface, range_check·r, as compute()'s
-//                range check: the bitmask's constant thickness, and GTAO's height field
-//                made finite (range_check ≥ 1e6 is the paper's pure height field;
-//                measured on the built-in scenes at N16 M2 K4: SSAO RMSE 0.082 against
-//                0.064 with the default 1)
+//   thickness    how deep the solid behind each visible surface is, the thickness model
+//                compute()'s test uses (estimate/thickness.h; auto by default, at most
+//                range_check·r): the bitmask's thickness, and GTAO's height field made
+//                finite (thickness 1e30 with range_check 1e6 is the paper's pure height
+//                field)
 //   radius       r_max: only the part of a sample's column (its surface point and the
 //                thickness behind it) within r of the pixel's point occludes
 //   multibounce, bent_normals, beauty_include_direct, seed, effects: as SSDO
