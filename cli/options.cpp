@@ -420,7 +420,7 @@ bool parse_options(int argc, char** argv, Options& opt, std::string& error)
     opt.inputs = positional;
     if (opt.command == "scene") {
         if (opt.inputs.size() != 1) {
-            error = "scene needs one scene name (cornell, spheres, pillars)";
+            error = "scene needs one scene name (cornell, spheres, pillars, stool, fence, room)";
             return false;
         }
         if (opt.output.empty()) {
@@ -470,7 +470,8 @@ std::string help_text()
           "  ssdo [options] IN.exr -o OUT.exr      estimate SSAO, SSDO_direct, SSDO_indirect, SSDO_beauty\n"
           "  ssdo [options] IN.exr --explain       print the plan only (what would be read and run)\n"
           "  ssdo scene NAME -o AOVS.exr [--size WxH] [--mesh OUT.obj]\n"
-          "                                        render a built-in scene (cornell, spheres, pillars)\n"
+          "                                        render a built-in scene (cornell, spheres, pillars,\n"
+          "                                        stool, fence, room)\n"
           "  ssdo inspect FILE                     show how the AOVs of FILE are mapped\n\n"
           "options (default in brackets):\n";
     for (const auto& d : table()) {

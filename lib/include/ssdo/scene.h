@@ -32,7 +32,7 @@ struct Scene {
     float sky[3] = {0.6f, 0.7f, 0.9f};    ///< suggested constant environment radiance
 };
 
-/// Names of the built-in scenes ("cornell", "spheres", "pillars").
+/// Names of the built-in scenes ("cornell", "spheres", "pillars", "stool", "fence", "room").
 std::vector<std::string> builtin_scene_names();
 /// Builds scene `name` with a camera for a `width` × `height` image.
 Status make_builtin_scene(Scene& dst, const std::string& name, int width, int height);

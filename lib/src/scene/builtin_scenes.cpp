@@ -95,6 +95,18 @@ public:
         face(corner(-h.x, y1, -h.z), corner(h.x, y1, -h.z), corner(h.x, y1, h.z), corner(-h.x, y1, h.z)); // top
     }
 
+    // A closed axis-aligned box [lo, hi], all six faces outward (for boxes that float:
+    // rails, a stool's top, whose undersides are in the hemisphere of what lies below).
+    void slab(const glm::dvec3& lo, const glm::dvec3& hi, const Rgb& rgb)
+    {
+        rect(0, lo.x, {lo.y, lo.z}, {hi.y, hi.z}, {-1, 0, 0}, rgb);
+        rect(0, hi.x, {lo.y, lo.z}, {hi.y, hi.z}, {1, 0, 0}, rgb);
+        rect(1, lo.y, {lo.z, lo.x}, {hi.z, hi.x}, {0, -1, 0}, rgb);
+        rect(1, hi.y, {lo.z, lo.x}, {hi.z, hi.x}, {0, 1, 0}, rgb);
+        rect(2, lo.z, {lo.x, lo.y}, {hi.x, hi.y}, {0, 0, -1}, rgb);
+        rect(2, hi.z, {lo.x, lo.y}, {hi.x, hi.y}, {0, 0, 1}, rgb);
+    }
+
     // A UV sphere with `segments` × `rings` quads; vertices are shared (poles and seam
     // included) so the shading normals are smooth all over.
     void sphere(const glm::dvec3& centre, double radius, int segments, int rings, const Rgb& rgb)
@@ -234,6 +246,60 @@ void build_pillars(Scene& s, int width, int height)
     set_sun(s, {0.5, 0.7, 0.6}, 3.0f);
 }
 
+// A stool on 3 cm legs and a lamp pole 4 cm thick, 0.3 in front of a wall, on a floor:
+// thin things within the radius of a wall, which a depth buffer sees as their fronts
+// only (issue 23's "poles and legs").
+void build_stool(Scene& s, int width, int height)
+{
+    MeshBuilder b(s.mesh);
+    const Rgb wood{0.6f, 0.45f, 0.3f}, metal{0.55f, 0.55f, 0.6f};
+    b.rect(1, 0.0, {-1.5, -5}, {3, 5}, {0, 1, 0}, {0.55f, 0.55f, 0.5f});  // floor: z in [-1.5, 3], x in ±5
+    b.rect(2, -1.5, {-5, 0}, {5, 3}, {0, 0, 1}, {0.75f, 0.72f, 0.68f});   // back wall
+    // The stool: a 4 cm top 0.6 up, 0.7 × 0.5, on four 3 cm legs; its back 0.3 from the wall.
+    b.slab({-0.85, 0.6, -1.2}, {-0.15, 0.64, -0.7}, wood);
+    for (double x : {-0.83, -0.2})
+        for (double z : {-1.18, -0.75})
+            b.box({x + 0.015, 0, z + 0.015}, {0.03, 0.6, 0.03}, 0.0, wood);
+    b.box({0.9, 0, -1.2}, {0.04, 2.2, 0.04}, 0.0, metal);  // the lamp pole
+    b.box({1.5, 0, -1.0}, {0.03, 1.0, 0.03}, 0.0, metal);  // a thinner, shorter one, 0.5 off the wall
+    s.camera = framed_camera(width, height, {0.3, 1.2, 2.6}, {0.3, 0.6, -1.0}, {-1.1, 0, -1.5}, {1.7, 1.5, -0.6});
+    set_sun(s, {0.4, 0.9, 0.5}, 3.0f);
+}
+
+// A fence of 6 cm pickets every 25 cm on two rails, 0.45 in front of a wall (the Cycles
+// fixture fence.exr's set, simplified): a slatted screen, thin in both directions.
+void build_fence(Scene& s, int width, int height)
+{
+    MeshBuilder b(s.mesh);
+    const Rgb paint{0.8f, 0.8f, 0.78f};
+    b.rect(1, 0.0, {-2, -3.5}, {3, 3.5}, {0, 1, 0}, {0.45f, 0.5f, 0.4f});  // floor: z in [-2, 3], x in ±3.5
+    b.rect(2, -2.0, {-3.5, 0}, {3.5, 3}, {0, 0, 1}, {0.7f, 0.62f, 0.55f}); // back wall
+    for (int i = 0; i < 17; ++i)
+        b.box({-2.0 + 0.25 * i, 0, -1.55}, {0.06, 1.2, 0.03}, 0.0, paint);
+    for (double y : {0.25, 0.95})
+        b.slab({-2.1, y, -1.6}, {2.1, y + 0.06, -1.565}, paint);
+    s.camera = framed_camera(width, height, {0, 1.4, 3.0}, {0, 0.7, -1.5}, {-2.2, 0, -2}, {2.2, 1.6, -1.3});
+    set_sun(s, {-0.3, 0.8, 0.6}, 3.0f);
+}
+
+// A room seen from inside, near a corner: a floor and two walls that leave the frame
+// on every side, a cabinet in the corner, a low block and a ball (the border rule's
+// scene: occluders just past the frame's edge).
+void build_room(Scene& s, int width, int height)
+{
+    MeshBuilder b(s.mesh);
+    b.rect(1, 0.0, {-3, -2.5}, {4, 4}, {0, 1, 0}, {0.6f, 0.5f, 0.4f});   // floor: z in [-3, 4], x in [-2.5, 4]
+    b.rect(2, -3.0, {-2.5, 0}, {4, 3}, {0, 0, 1}, {0.75f, 0.75f, 0.7f}); // back wall
+    b.rect(0, -2.5, {0, -3}, {3, 4}, {1, 0, 0}, {0.55f, 0.65f, 0.7f});   // left wall
+    b.box({-1.9, 0, -2.5}, {1.0, 1.8, 0.8}, 0.0, {0.5f, 0.35f, 0.25f});   // cabinet in the corner
+    b.box({0.8, 0, -1.4}, {1.2, 0.45, 0.8}, 20.0, {0.3f, 0.4f, 0.6f});    // a low block
+    b.sphere({-0.4, 0.35, -0.8}, 0.35, 48, 24, {0.8f, 0.3f, 0.25f});
+    // Framed on a box well inside the room, so that its walls and floor run past every
+    // edge of the frame.
+    s.camera = framed_camera(width, height, {0.9, 1.5, 2.2}, {-0.6, 0.6, -2.0}, {-1.8, 0, -2.6}, {1.4, 1.2, -0.4});
+    set_sun(s, {0.3, 1.0, 0.4}, 3.0f);
+}
+
 struct BuiltinScene {
     const char* name;
     void (*build)(Scene&, int, int);
@@ -242,6 +308,9 @@ constexpr BuiltinScene kScenes[] = {
     {"cornell", build_cornell},
     {"spheres", build_spheres},
     {"pillars", build_pillars},
+    {"stool", build_stool},
+    {"fence", build_fence},
+    {"room", build_room},
 };
 
 }  // namespace

@@ -49,7 +49,7 @@ std::size_t count_foreground(const ssdo::SceneRender& r)
 TEST(SceneBuiltin, BuildsEverySceneWithAUsableCamera)
 {
     const auto names = ssdo::builtin_scene_names();
-    ASSERT_EQ(names, (std::vector<std::string>{"cornell", "spheres", "pillars"}));
+    ASSERT_EQ(names, (std::vector<std::string>{"cornell", "spheres", "pillars", "stool", "fence", "room"}));
     for (const auto& name : names) {
         SCOPED_TRACE(name);
         ssdo::Scene s = builtin(name, 320, 240);
