@@ -11,6 +11,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
+#include <cstdio>
 
 using namespace ssdo;
 
@@ -20,9 +21,9 @@ namespace {
 // (in the comment) plus ~30 % headroom. What they contain: the reference's own Monte-Carlo
 // noise (256 cosine-weighted rays: per-pixel σ ≤ 0.03 on AO, ≈ 0.015 RMSE over an image),
 // the estimators' sampling noise, and the screen-space method's known, systematic errors —
-// occluders off-screen or hidden, and the depth buffer's thickness model, which calls
-// samples behind a thin or distant-in-depth surface occluded (the dark bands beside the
-// pillars; issue 5's depth peeling is what removes those).
+// occluders hidden from the camera, and the depth buffer's thickness model
+// (estimate/thickness.h: a surface is taken to be as thick as it is wide, which a box's
+// top seen from above or a thin board seen face on is not).
 struct SceneCase {
     const char* name;
     double ao, direct, indirect;
@@ -33,9 +34,12 @@ struct SceneCase {
 TEST(GroundTruth, BuiltinScenesAgainstEmbreeReference)
 {
     const SceneCase cases[] = {
-        {"cornell", 0.065, 0.05, 0.045},  // measured 0.049, 0.036, 0.033
-        {"spheres", 0.03, 0.025, 0.012},  // measured 0.021, 0.016, 0.007
-        {"pillars", 0.045, 0.035, 0.015}, // measured 0.034, 0.025, 0.009
+        {"cornell", 0.065, 0.05, 0.045},  // measured 0.048, 0.036, 0.031
+        {"spheres", 0.03, 0.025, 0.012},  // measured 0.020, 0.015, 0.007
+        {"pillars", 0.053, 0.04, 0.012},  // measured 0.041, 0.030, 0.008
+        {"stool", 0.06, 0.045, 0.017},    // measured 0.046, 0.034, 0.013
+        {"fence", 0.048, 0.036, 0.011},   // measured 0.037, 0.027, 0.008
+        {"room", 0.05, 0.038, 0.028},     // measured 0.039, 0.029, 0.021
     };
     for (const SceneCase& sc : cases) {
         const char* name = sc.name;
@@ -58,26 +62,36 @@ TEST(GroundTruth, BuiltinScenesAgainstEmbreeReference)
         EXPECT_LT(e_ao, sc.ao) << name;
         EXPECT_LT(e_dir, sc.direct) << name;
         EXPECT_LT(e_ind, sc.indirect) << name;
+        std::printf("[ truth    ] %s: SSAO %.4f direct %.4f indirect %.4f\n", name, e_ao, e_dir, e_ind);
         RecordProperty(std::string(name) + "_rmse", std::to_string(e_ao) + " " + std::to_string(e_dir) + " " +
                                                         std::to_string(e_ind));
     }
 }
 
-TEST(GroundTruth, CyclesFixture)
+namespace {
+
+// SSAO (and, where the fixture's BSDF is Lambertian enough to compare, the light
+// layers) of a Cycles fixture at the defaults against Cycles' own passes, read straight
+// from the file, over the interior pixels.
+struct CyclesErrors {
+    double ao = 0, direct = 0, indirect = 0;
+};
+
+CyclesErrors cycles_errors(const std::string& file, const Environment& env)
 {
-    const std::string path = ssdo_test::data_path("spheres.exr");
+    CyclesErrors e;
+    const std::string path = ssdo_test::data_path(file);
     Frame f;
-    ASSERT_TRUE(read_frame(f, path));
-    Environment env;
-    ASSERT_TRUE(Environment::load(ssdo_test::data_path("spheres_env.exr"), Environment::Up::Z, 0, env));
+    EXPECT_TRUE(read_frame(f, path));
     Result r;
-    ASSERT_TRUE(compute(r, f, env, Settings{}));
-    // Cycles' own passes, read straight from the file.
+    EXPECT_TRUE(compute(r, f, env, Settings{}));
     auto in = OIIO::ImageInput::open(path);
-    ASSERT_TRUE(in);
+    EXPECT_TRUE(in);
+    if (!in)
+        return e;
     const auto& spec = in->spec();
     std::vector<float> px(f.pixels() * size_t(spec.nchannels));
-    ASSERT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
+    EXPECT_TRUE(in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()));
     auto layer = [&](const std::string& base, int channels) {
         std::vector<float> out(f.pixels() * size_t(channels));
         const char* suffix[3] = {".R", ".G", ".B"};
@@ -90,15 +104,38 @@ TEST(GroundTruth, CyclesFixture)
         return out;
     };
     auto m = ssdo_test::interior_mask(f);
-    double e_ao = ssdo_test::rmse(r.ao, layer("ViewLayer.AO", 1), 1, m);
-    double e_dir = ssdo_test::rmse(r.direct, layer("ViewLayer.DiffDir", 3), 3, m);
-    double e_ind = ssdo_test::rmse(r.indirect, layer("ViewLayer.DiffInd", 3), 3, m);
-    // Bounds = measured at default settings (0.021, 0.045, 0.037) + ~30 %. Beyond the
+    e.ao = ssdo_test::rmse(r.ao, layer("ViewLayer.AO", 1), 1, m);
+    e.direct = ssdo_test::rmse(r.direct, layer("ViewLayer.DiffDir", 3), 3, m);
+    e.indirect = ssdo_test::rmse(r.indirect, layer("ViewLayer.DiffInd", 3), 3, m);
+    std::printf("[ cycles   ] %s: SSAO %.4f direct %.4f indirect %.4f\n", file.c_str(), e.ao, e.direct, e.indirect);
+    return e;
+}
+
+}  // namespace
+
+TEST(GroundTruth, CyclesFixture)
+{
+    Environment env;
+    ASSERT_TRUE(Environment::load(ssdo_test::data_path("spheres_env.exr"), Environment::Up::Z, 0, env));
+    const CyclesErrors e = cycles_errors("spheres.exr", env);
+    // Bounds = measured at default settings (0.022, 0.045, 0.037) + ~30 %. Beyond the
     // screen-space errors above, Cycles' DiffDir has unbounded visibility (SSDO_direct only
     // sees occluders within r_max = 1), and DiffInd gathers light from the whole scene
     // while SSDO_indirect sees senders within r_max only: those two differ by definition.
-    EXPECT_LT(e_ao, 0.03);
-    EXPECT_LT(e_dir, 0.06);
-    EXPECT_LT(e_ind, 0.05);
-    RecordProperty("cycles_rmse", std::to_string(e_ao) + " " + std::to_string(e_dir) + " " + std::to_string(e_ind));
+    EXPECT_LT(e.ao, 0.03);
+    EXPECT_LT(e.direct, 0.06);
+    EXPECT_LT(e.indirect, 0.05);
+    RecordProperty("cycles_rmse", std::to_string(e.ao) + " " + std::to_string(e.direct) + " " + std::to_string(e.indirect));
+}
+
+// The thin-occluder fixture: 5 cm pickets 0.45 in front of a wall and a stool on 3 cm
+// legs, under a constant sky of 1, r = 1. SSAO only: its BSDF is Principled (Disney
+// diffuse, up to 1.53× a Lambertian surface's DiffDir, design.md), so its light passes
+// are not SSDO's. Bound 0.045 (issue 23's target; measured 0.040, where the model before
+// the thickness model measured 0.059 and rose to 0.138 with more samples and steps).
+TEST(GroundTruth, CyclesFenceFixture)
+{
+    const CyclesErrors e = cycles_errors("fence.exr", Environment::constant(1, 1, 1));
+    EXPECT_LT(e.ao, 0.045);
+    RecordProperty("cycles_fence_rmse", std::to_string(e.ao));
 }
