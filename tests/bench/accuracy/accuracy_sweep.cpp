@@ -403,7 +403,8 @@ struct Options {
     bool fixture = true;
     bool images = false;  // --images: write SSAO PNGs of the defaults per family and target
     // Grid overrides (comma-separated lists; empty = the grid's own).
-    std::string samples, interleave, steps, blur, estimators, range_check;
+    std::string samples, interleave, steps, blur, estimators, range_check, thickness;
+    int max_tests = 0;  // --max-tests: the per-pixel work cap, also with explicit lists
     std::vector<std::string> scenes;
     // --shot: a renderer's frame and the layers of its reference passes.
     std::string shot, ref_ao, ref_direct, ref_indirect, env_map, env_up = "y";
@@ -456,7 +457,8 @@ void usage()
                  "                      [--runs N] [--ref-samples N] [--embree-max N] [--no-fixture]\n"
                  "                      [--scene NAME]... [--images]\n"
                  "                      [--estimators SSDO,GTAO,Bitmask] [--samples LIST] [--interleave LIST]\n"
-                 "                      [--steps LIST] [--blur 0,1] [--range-check LIST]\n"
+                 "                      [--steps LIST] [--blur 0,1] [--range-check LIST] [--thickness LIST]\n"
+                 "                      [--max-tests N]\n"
                  "       accuracy_sweep --out DIR --shot FILE.exr --ref-ao LAYER --radius R\n"
                  "                      [--ref-direct LAYER] [--ref-indirect LAYER] [--env MAP [--env-up y|z]]\n"
                  "                      [grid options as above]\n"
@@ -597,6 +599,8 @@ int main(int argc, char** argv)
         else if (a == "--blur") o.blur = next();
         else if (a == "--estimators") o.estimators = next();
         else if (a == "--range-check") o.range_check = next();
+        else if (a == "--thickness") o.thickness = next();
+        else if (a == "--max-tests") o.max_tests = std::atoi(next().c_str());
         else if (a == "--scene") o.scenes.push_back(next());
         else if (a == "--shot") o.shot = next();
         else if (a == "--ref-ao") o.ref_ao = next();
@@ -687,17 +691,30 @@ int main(int argc, char** argv)
                   << (cached ? "from cache" : "computed in " + std::to_string(ref_s) + " s") << "\n";
         targets.push_back(std::move(t));
     }
-    if (o.fixture) {
+    // The Cycles fixtures: spheres.exr (thick, under its coloured sky) and fence.exr (thin
+    // pickets and legs, a constant sky of 1), both at r = 1, against Cycles' own passes.
+    struct Fixture {
+        const char* target;
+        const char* file;
+        const char* env;  // a lat-long map (up = Z), or null for a constant sky of 1
+    };
+    const Fixture fixtures[] = {{"cycles_fixture", "spheres.exr", "spheres_env.exr"},
+                                {"cycles_fence", "fence.exr", nullptr}};
+    for (const Fixture& fx : fixtures) {
+        if (!o.fixture)
+            break;
         Target t;
-        t.name = "cycles_fixture";
-        const std::string path = o.data_dir + "/spheres.exr";
+        t.name = fx.target;
+        const std::string path = o.data_dir + "/" + fx.file;
         if (ssdo::Status st = ssdo::read_frame(t.frame, path); !st) {
             std::cerr << "accuracy_sweep: " << st.message() << "\n";
             return 1;
         }
-        if (ssdo::Status st = ssdo::Environment::load(o.data_dir + "/spheres_env.exr", ssdo::Environment::Up::Z, 0,
-                                                      t.env);
-            !st) {
+        if (!fx.env)
+            t.env = ssdo::Environment::constant(1, 1, 1);
+        else if (ssdo::Status st = ssdo::Environment::load(o.data_dir + "/" + fx.env, ssdo::Environment::Up::Z, 0,
+                                                           t.env);
+                 !st) {
             std::cerr << "accuracy_sweep: " << st.message() << "\n";
             return 1;
         }
@@ -802,6 +819,9 @@ int main(int argc, char** argv)
     steps_list = int_list(o.steps, steps_list);
     const std::vector<int> blur_list = int_list(o.blur, {0, 1});
     const std::vector<float> range_list = float_list(o.range_check, {Settings{}.range_check});
+    // Settings::thickness: 0 = auto (the default); a constant W makes the family "<est>-tW"
+    // (1 at radius 1 and range_check 1 is the model before issue 23: every surface r thick).
+    const std::vector<float> thickness_list = float_list(o.thickness, {Settings{}.thickness});
     std::vector<Settings::Estimator> est_list;
     for (auto est : {Settings::Estimator::SSDO, Settings::Estimator::GTAO, Settings::Estimator::Bitmask})
         if (o.estimators.empty() || ("," + o.estimators + ",").find(std::string(",") + estimator_name(est) + ",") !=
@@ -821,7 +841,7 @@ int main(int argc, char** argv)
                     // 40 % of the run time.
                     const int spp = std::max(1, N / (M * M));
                     const int tests = spp * K * (est == Settings::Estimator::SSDO ? 1 : 2);
-                    if (o.samples.empty() && o.steps.empty() && tests > 64)
+                    if (o.max_tests > 0 ? tests > o.max_tests : (o.samples.empty() && o.steps.empty() && tests > 64))
                         continue;
                     // One step per side finds a poor horizon (SSAO RMSE 0.10–0.12 measured on
                     // the built-in scenes, whatever the slice count): with GTAO/Bitmask it is
@@ -834,7 +854,8 @@ int main(int argc, char** argv)
                         // only M = 1 is swept both ways.
                         if (o.blur.empty() && blur == 0 && M > 1)
                             continue;
-                        for (float rc : range_list) {
+                        for (float rc : range_list)
+                        for (float th : thickness_list) {
                         Config c;
                         c.s = base;
                         c.family = estimator_name(est);
@@ -847,6 +868,12 @@ int main(int argc, char** argv)
                         // at M = 1, where the library's derived radius would switch it off.
                         c.s.blur_radius = blur ? std::max(1, M / 2) : 0;
                         c.s.range_check = rc;
+                        c.s.thickness = th;
+                        if (th != Settings{}.thickness) {
+                            char suffix[32];
+                            std::snprintf(suffix, sizeof suffix, "-t%g", double(th));
+                            c.family += suffix;
+                        }
                         configs.push_back(c);
                         }
                     }
@@ -874,7 +901,7 @@ int main(int argc, char** argv)
             j.family = c.s.range_check == Settings{}.range_check
                            ? c.family
                            : c.family + "-rc" + std::to_string(c.s.range_check).substr(0, 4);
-            j.est = c.family;
+            j.est = estimator_name(c.s.estimator);
             j.samples = c.s.samples, j.M = c.s.interleave, j.K = c.s.line_steps, j.blur = c.s.blur ? 1 : 0;
             j.spp = c.s.samples_per_pixel();
             j.runs = o.runs;

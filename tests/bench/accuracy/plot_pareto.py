@@ -37,6 +37,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 FIXTURE = "cycles_fixture"
+FENCE = "cycles_fence"  # the thin-occluder fixture fence.exr; its columns are "fence_*"
+FIXTURES = (FIXTURE, FENCE)
 SHOT = "shot"
 SCREEN = ("SSDO", "GTAO", "Bitmask")
 STYLE = {
@@ -50,8 +52,9 @@ STYLE = {
 }
 LAYERS = ("ao", "direct", "indirect")
 # The columns the default must be within tolerance of the best in: every layer against the
-# Embree reference, and SSAO against Cycles' AO pass on the fixture ("fx_ao").
-DEFAULT_LAYERS = LAYERS + ("fx_ao",)
+# Embree reference, and SSAO against Cycles' AO pass on both fixtures ("fx_ao": spheres,
+# "fence_ao": fence).
+DEFAULT_LAYERS = LAYERS + ("fx_ao", "fence_ao")
 
 
 def num(v):
@@ -92,8 +95,9 @@ def aggregate(rows):
         by.setdefault(key_of(r), []).append(r)
     out = []
     for k, rs in by.items():
-        scenes = [r for r in rs if r["target"] != FIXTURE]
+        scenes = [r for r in rs if r["target"] not in FIXTURES]
         fixture = [r for r in rs if r["target"] == FIXTURE]
+        fence = [r for r in rs if r["target"] == FENCE]
         a = {"key": k, "family": k[0], "label": label_of(k), "spp": int(rs[0]["spp"])}
         a["work"] = work_per_pixel(k, a["spp"])
         if scenes:
@@ -113,6 +117,11 @@ def aggregate(rows):
             for layer in LAYERS:
                 a[f"fx_{layer}_rmse"] = num(f[f"{layer}_rmse"])
                 a[f"fx_{layer}_dssim"] = num(f[f"{layer}_dssim"])
+        if fence:
+            f = fence[0]
+            a["fence_time_ms"] = num(f["time_ms"])
+            for layer in LAYERS:
+                a[f"fence_{layer}_rmse"] = num(f[f"{layer}_rmse"])
         out.append(a)
     return out
 
@@ -180,7 +189,8 @@ def main():
     runinfo = open(os.path.join(out, "run.txt")).read().strip() if os.path.exists(os.path.join(out, "run.txt")) else ""
     run_kv = dict(kv.split("=", 1) for kv in (runinfo.splitlines()[-1].split() if runinfo else []) if "=" in kv)
     shot_mode = any(r["target"] == SHOT for r in rows)
-    default_layers = DEFAULT_LAYERS
+    # The columns a run has (a sweep with --no-fixture has no fixture column).
+    default_layers = tuple(l for l in DEFAULT_LAYERS if any(not math.isnan(a.get(f"{l}_rmse", math.nan)) for a in agg))
     if shot_mode:
         # The layers the shot has a reference pass for (SSAO always).
         default_layers = tuple(l for l in LAYERS if any(not math.isnan(num(r[f"{l}_rmse"])) for r in rows))
@@ -244,7 +254,8 @@ def main():
         ax.set_xlabel(f"time per frame, ms ({width}x{height}, mean of the built-in scenes; "
                       f"{machine.get('nproc', '?')} cores)")
         ax.set_ylabel("SSAO RMSE vs Embree 1024 spp (interior pixels)")
-        ax.set_title("Built-in scenes (cornell, spheres, pillars)")
+        names = sorted({r["target"] for r in rows if r["target"] not in FIXTURES + (SHOT,)})
+        ax.set_title("Built-in scenes (" + ", ".join(names) + ")")
     ax.grid(True, which="both", alpha=0.25)
     ax.annotate(f"budget {args.budget_ms:.0f} ms", (args.budget_ms, ax.get_ylim()[0]), textcoords="offset points",
                 xytext=(3, 5), fontsize=8, color="grey")
@@ -266,6 +277,15 @@ def main():
     for c, col in ((default, "black"), (chosen_ao, "red")):
         if c and px in c:
             ax.scatter([c[px]], [c[py]], s=260, facecolors="none", edgecolors=col, lw=1.8)
+    if not shot_mode:  # the fence fixture: the same markers, hollow
+        fe_pts = [a for a in agg if "fence_time_ms" in a and not math.isnan(a.get("fence_ao_rmse", math.nan))]
+        for fam, st in STYLE.items():
+            pts = [a for a in fe_pts if a["family"] == fam]
+            if pts:
+                ax.scatter([p["fence_time_ms"] for p in pts], [p["fence_ao_rmse"] for p in pts], marker=st["marker"],
+                           facecolors="none", edgecolors=st["color"], s=28, alpha=0.85, lw=1)
+        if fe_pts:
+            ax.scatter([], [], marker="o", facecolors="none", edgecolors="grey", s=28, label="hollow: fence.exr")
     ax.set_xscale("log")
     ax.set_yscale("log")
     if shot_mode:
@@ -275,7 +295,7 @@ def main():
     else:
         ax.set_xlabel(f"time per frame, ms ({fx_size})")
         ax.set_ylabel("SSAO RMSE vs Cycles' AO pass (interior pixels)")
-        ax.set_title("Cycles fixture tests/data/spheres.exr (no mesh: no Embree rows)")
+        ax.set_title("Cycles fixtures spheres.exr (filled), fence.exr (hollow)")
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=7.5, loc="upper right", framealpha=0.9)
     fig.suptitle("ssdo: accuracy vs time (log-log; lower left is better)", fontsize=12)
@@ -300,8 +320,8 @@ def main():
         L.append(f"Run: `{runinfo.splitlines()[-1]}`")
     L.append("")
     hdr = ("| family | setting | work/px | time ms | CPU ms | heap MB | SSAO RMSE | SSAO MAE | SSAO 1−SSIM | direct RMSE "
-           "| indirect RMSE | Cycles AO RMSE | Cycles DiffDir RMSE | Cycles DiffInd RMSE |")
-    sep = "|" + "---|" * 14
+           "| indirect RMSE | Cycles AO RMSE | Cycles DiffDir RMSE | Cycles DiffInd RMSE | fence AO RMSE |")
+    sep = "|" + "---|" * 15
     if shot_mode:  # no fixture columns
         hdr = hdr[:hdr.index("| Cycles AO RMSE")] + "|"
         sep = "|" + "---|" * 11
@@ -312,7 +332,8 @@ def main():
              f"| {fmt(a['ao_rmse'])} | {fmt(a['ao_mae'])} | {fmt(a['ao_dssim'])} | {fmt(a['direct_rmse'])} "
              f"| {fmt(a['indirect_rmse'])} |")
         if not shot_mode:
-            s += f" {fmt(a.get('fx_ao_rmse'))} | {fmt(a.get('fx_direct_rmse'))} | {fmt(a.get('fx_indirect_rmse'))} |"
+            s += (f" {fmt(a.get('fx_ao_rmse'))} | {fmt(a.get('fx_direct_rmse'))} | {fmt(a.get('fx_indirect_rmse'))} "
+                  f"| {fmt(a.get('fence_ao_rmse'))} |")
         return s
 
     def section(title, rows):
@@ -350,10 +371,12 @@ def main():
     elif chosen_all:
         L.append(f"- All three layers and Cycles' AO, SSDO: best within {args.budget_ms:.0f} ms SSAO "
                  f"{fmt(best_all['ao'])}, direct {fmt(best_all['direct'])}, indirect {fmt(best_all['indirect'])}, "
-                 f"Cycles AO {fmt(best_all.get('fx_ao'))}; the cheapest SSDO setting within {tol} % of each is "
+                 f"Cycles AO {fmt(best_all.get('fx_ao'))}, fence AO {fmt(best_all.get('fence_ao'))}; the cheapest SSDO "
+                 f"setting within {tol} % of each is "
                  f"**{chosen_all['label']}** (`{settings_text(chosen_all)}`): {fmt(chosen_all['time_ms'], 1)} ms, RMSE "
                  f"{fmt(chosen_all['ao_rmse'])} / {fmt(chosen_all['direct_rmse'])} / "
-                 f"{fmt(chosen_all['indirect_rmse'])} / {fmt(chosen_all.get('fx_ao_rmse'))}.")
+                 f"{fmt(chosen_all['indirect_rmse'])} / {fmt(chosen_all.get('fx_ao_rmse'))} / "
+                 f"{fmt(chosen_all.get('fence_ao_rmse'))}.")
     all_name = "every layer with a reference, SSDO" if shot_mode else "all layers and Cycles' AO, SSDO"
     for name, c in (("SSAO", chosen_ao_cpu), (all_name, chosen_all_cpu)):
         if c:
@@ -382,8 +405,9 @@ def main():
     def brief(c):
         if not c:
             return None
-        return {k: c.get(k) for k in ("family", "label", "time_ms", "cpu_ms", "heap_mb", "ao_rmse", "direct_rmse", "indirect_rmse",
-                                      "fx_ao_rmse", "fx_direct_rmse", "fx_indirect_rmse")} | {"settings": settings_text(c)}
+        return ({k: c.get(k) for k in ("family", "label", "time_ms", "cpu_ms", "heap_mb", "ao_rmse", "direct_rmse", "indirect_rmse",
+                                      "fx_ao_rmse", "fx_direct_rmse", "fx_indirect_rmse", "fence_ao_rmse")}
+                | {"settings": settings_text(c)})
 
     summary = {
         "budget_ms": args.budget_ms,
