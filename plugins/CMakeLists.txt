@@ -1,6 +1,7 @@
 # Host plugins (issue 7): integrations built on the public libssdo API only.
 #   oiio/    ssdo.imageio.so — OpenImageIO format plugin reading *.ssdo recipes
 #   python/  the `ssdo` Python package (pybind11)
+#   farm/    the OpenJD job template and OpenCue outline that run the CLI per chunk (issue 26)
 option(SSDO_BUILD_OIIO_PLUGIN "Build the OpenImageIO format plugin ssdo.imageio.so" ON)
 option(SSDO_BUILD_PYTHON "Build the ssdo Python module (needs pybind11 and Python 3 development files)" ON)
 
@@ -15,3 +16,4 @@ endif()
 if(SSDO_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
+add_subdirectory(farm)
