@@ -30,7 +30,8 @@ set_tests_properties(farm.venv PROPERTIES FIXTURES_SETUP ssdo_farm_venv SKIP_RET
                      TIMEOUT 900 LABELS farm)
 set(SSDO_FARM_CASES
   openjd_check_passes openjd_run_chunks_match_plain_run openjd_killed_task_reruns_clean
-  openjd_corrupt_frame_fails_its_task openjd_tasks_side_by_side_match_one_run opencue_outline_xml)
+  openjd_corrupt_frame_fails_its_task openjd_tasks_side_by_side_match_one_run
+  chunk_script_removes_only_its_stale_temps opencue_outline_xml)
 foreach(case ${SSDO_FARM_CASES})
   add_test(NAME farm.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm_tests.sh ${case} $<TARGET_FILE:ssdo_cli> ${SSDO_FARM_VENV})

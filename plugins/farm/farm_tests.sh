@@ -184,6 +184,41 @@ openjd_tasks_side_by_side_match_one_run() {
   no_temp_files "$T/out"
 }
 
+chunk_script_removes_only_its_stale_temps() {
+  # The chunk script alone, before a fake ssdo that prints its arguments.
+  "$VENV/bin/python" -c 'import sys; sys.path.insert(0, sys.argv[1]); import ssdo_outline as o; print(o.chunk_script())' \
+    "$HERE" >"$T/chunk.sh" || fail "cannot read the chunk script from the template"
+  mkdir "$T/bin" "$T/out"
+  printf '#!/bin/sh\nprintf "%%s\\n" "$@" >"%s/args"\n' "$T" >"$T/bin/ssdo"; chmod +x "$T/bin/ssdo"
+  sleep 0 & local dead=$!; wait $dead   # a pid no process has now
+  local live=$$ t
+  for t in .o.0003.tmp-$dead-0.exr .o.0004.tmp-$dead-7.exr .o.0005.tmp-$dead-0.exr .o.0004.tmp-$live-0.exr \
+           .other.0003.tmp-$dead-0.exr .o.-002.tmp-$dead-0.exr .p.0003.tmp-$dead-0.exr .p.0004.tmp-$dead-0.exr \
+           .q.7.tmp-$dead-0.exr .q.8.tmp-$dead-0.exr; do
+    : >"$T/out/$t"
+  done
+  run_chunk() { PATH=$T/bin:$PATH bash "$T/chunk.sh" "$T/in.#.exr" "$T/out/$1" "$2" "$3" >>"$T/chunk.log" 2>&1 \
+                  || fail "chunk script exit $? for $1 $2: $(cat "$T/chunk.log")"; }
+  run_chunk 'o.#.exr' 3-4 ""
+  run_chunk 'o.#.exr' -2--1 ""
+  run_chunk 'p.%04d.exr' 1-9x2 ""
+  run_chunk 'q.@.exr' 7 ""
+  local want left
+  want=$(printf '%s\n' .o.0004.tmp-$live-0.exr .o.0005.tmp-$dead-0.exr .other.0003.tmp-$dead-0.exr \
+         .p.0004.tmp-$dead-0.exr .q.8.tmp-$dead-0.exr | sort)
+  left=$(ls -A "$T/out" | sort)
+  [ "$left" = "$want" ] || fail "left after the runs: $left; expected: $want"
+  # ExtraArgs: words as a shell splits them; nothing expanded or run.
+  run_chunk 'o.#.exr' 1-2 "--aov 'normal=N:camera' -d half \$(touch $T/ran) * --env \"/a b/sky.exr\""
+  [ -e "$T/ran" ] && fail "ExtraArgs ran a command"
+  want=$(printf '%s\n' "$T/in.#.exr" -o "$T/out/o.#.exr" --frames 1-2 --skip-existing --aov normal=N:camera -d half \
+         '$(touch' "$T/ran)" '*' --env '/a b/sky.exr')
+  [ "$(cat "$T/args")" = "$want" ] || fail "ssdo got: $(cat "$T/args")"
+  # a bad quote is a usage error of the job
+  PATH=$T/bin:$PATH bash "$T/chunk.sh" "$T/in.#.exr" "$T/out/o.#.exr" 1-2 "--radius '0.5" 2>"$T/err"
+  [ $? -eq 2 ] && grep -q "cannot split ExtraArgs" "$T/err" || fail "bad quote: $(cat "$T/err")"
+}
+
 opencue_outline_xml() {
   sequence in 64x48
   HOME=$T "$VENV/bin/python" "$HERE/ssdo_outline.py" "$T/in.#.exr" "$T/out/o.#.exr" --frames 1-6 --chunk 2 \

@@ -25,14 +25,13 @@ import shlex
 import sys
 import tempfile
 
-import yaml
-
 HERE = os.path.dirname(os.path.abspath(__file__))
 TEMPLATE = os.path.join(HERE, "openjd", "template.yaml")
 
 
 def chunk_script():
     """The text of the template's embedded chunk script (one script for both engines)."""
+    import yaml  # PyYAML: a dependency of pyoutline's opencue-pycue
     with open(TEMPLATE, encoding="utf-8") as f:
         template = yaml.safe_load(f)
     for step in template["steps"]:
@@ -50,7 +49,7 @@ def chunk_command(input_pattern, output_pattern, extra_args):
 
 
 def build(args):
-    # Imported here so that --help works without pyoutline installed.
+    # Imported here so that --help works without pyoutline (and PyYAML) installed.
     from outline import Outline
     from outline.modules.shell import Shell
 
