@@ -44,6 +44,11 @@ parameterDefinitions:
     shell does (quotes group, nothing is expanded or run). May be empty.
 steps:
 - name: ssdo
+  # The chunk script is bash and looks in /proc: Linux workers only.
+  hostRequirements:
+    attributes:
+    - name: attr.worker.os.family
+      anyOf: [linux]
   parameterSpace:
     taskParameterDefinitions:
     - name: Frame
@@ -103,7 +108,7 @@ steps:
             ext=.${suf##*.} sstem=${suf%.*}
             shopt -s nullglob
             for t in "$dir/.$pre"*"$sstem.tmp-"*"$ext"; do
-              name=${t##*/} rest=${t##*/}
+              rest=${t##*/}
               rest=${rest#".$pre"}
               num=${rest%%"$sstem.tmp-"*} pid=${rest#*"$sstem.tmp-"}
               pid=${pid%%-*}
