@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: Apache-2.0
-"""ssdo over a frame sequence as an OpenCue job: one Shell layer, one frame per chunk.
+"""ssdo over a frame sequence as an OpenCue job: one Shell layer, one task per chunk.
 
     ssdo_outline.py IN_PATTERN OUT_PATTERN --frames 1001-1100 [--chunk 10]
                     [--extra-args '--radius 0.5 -d half'] [--show abc --shot sh010]
