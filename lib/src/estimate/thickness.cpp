@@ -38,9 +38,12 @@ inline bool continuous(float da, float db)
 }
 
 // Writes, for every foreground pixel of the line, the width of its surface along the
-// line (+inf where an end is unknown), through out(i, width).
+// line (+inf where an end is unknown or farther than `reach` from the pixel, in 3D),
+// through out(i, width). The reach keeps the model local: a pixel's width depends only
+// on the pixels within `reach` of it (and the one beyond each end), so a crop of a frame
+// gets the full frame's widths wherever that neighbourhood lies inside the crop.
 template <class Out>
-void line_widths(const Line& L, Out&& out)
+void line_widths(const Line& L, float reach, Out&& out)
 {
     const Frame& f = L.f;
     int k = 0;
@@ -57,15 +60,15 @@ void line_widths(const Line& L, Out&& out)
         // frame's edge and a nearer pixel (the surface goes on behind it) are unknown ends.
         const bool closed_s = s > 0 && (!L.valid(s - 1) || L.depth(s - 1) > L.depth(s));
         const bool closed_e = e + 1 < L.count && (!L.valid(e + 1) || L.depth(e + 1) > L.depth(e));
-        float w = kInf;
-        if (closed_s && closed_e) {
-            const float* ps = &f.position[3 * L.at(s)];
-            const float* pe = &f.position[3 * L.at(e)];
-            const float dx = pe[0] - ps[0], dy = pe[1] - ps[1], dz = pe[2] - ps[2];
-            w = std::sqrt(dx * dx + dy * dy + dz * dz);
-        }
+        auto dist = [&](int a, int b) {
+            const float* pa = &f.position[3 * L.at(a)];
+            const float* pb = &f.position[3 * L.at(b)];
+            const float dx = pb[0] - pa[0], dy = pb[1] - pa[1], dz = pb[2] - pa[2];
+            return std::sqrt(dx * dx + dy * dy + dz * dz);
+        };
+        const float w = closed_s && closed_e ? dist(s, e) : kInf;
         for (int j = s; j <= e; ++j)
-            out(L.at(j), w);
+            out(L.at(j), w < kInf && dist(s, j) <= reach && dist(j, e) <= reach ? w : kInf);
         k = e + 1;
     }
 }
@@ -91,14 +94,14 @@ void infer_thickness(std::vector<float>& dst, const Frame& frame, float constant
     // Rows: the row's width plus the pixel's footprint along x.
     parallel_for(H, row_grain(W), nthreads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
-            line_widths(Line{frame, size_t(y) * size_t(W), 1, W},
+            line_widths(Line{frame, size_t(y) * size_t(W), 1, W}, cap,
                         [&](size_t i, float w) { dst[i] = w + footprint(i, fx); });
     });
     // Columns: the smaller of the two, clamped to [footprint, cap]. Each column is read
     // and written by one job only.
     parallel_for(W, std::max(1, row_grain(H)), nthreads, [&](int x0, int x1) {
         for (int x = x0; x < x1; ++x)
-            line_widths(Line{frame, size_t(x), size_t(W), H}, [&](size_t i, float w) {
+            line_widths(Line{frame, size_t(x), size_t(W), H}, cap, [&](size_t i, float w) {
                 const float fpx = footprint(i, fx), fpy = footprint(i, fy);
                 const float t = std::min(dst[i], w + fpy);
                 dst[i] = std::min(cap, std::max(std::min(fpx, fpy), t));

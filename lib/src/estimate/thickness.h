@@ -28,7 +28,10 @@ constexpr float kThicknessEdgeJump = 0.025f;
 ///   column's width. A surface that leaves the frame or goes behind something nearer
 ///   has no known end in that direction: as wide as the cap.
 /// The result is at most `cap` (Settings::range_check · radius) and at least one pixel's
-/// footprint. Deterministic on any thread count (each row and column is its own job).
+/// footprint. An end farther than `cap` from the pixel (in 3D) counts as unknown, so a
+/// pixel's thickness depends only on the pixels within `cap` of it along its row and
+/// column: a crop gets the full frame's values wherever that reach lies inside it.
+/// Deterministic on any thread count (each row and column is its own job).
 void infer_thickness(std::vector<float>& dst, const Frame& frame, float constant, float cap, int nthreads);
 
 }  // namespace detail
