@@ -3,7 +3,7 @@
 
 #include "env/env_table.h"
 #include "env/fast_atan2.h"
-#include "io/exr_check.h"
+#include "exr/check.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imageio.h>
@@ -156,7 +156,7 @@ Status Environment::load(const std::string& path, Up up, float rotate_degrees, E
 {
     try {
         // An environment EXR is checked like an AOV file before OpenEXR believes its header
-        // (io/exr_check.h): a lying attribute or window must not allocate gigabytes.
+        // (exr/check.h): a lying attribute or window must not allocate gigabytes.
         if (Status st = io::check_exr_headers(path, ReadOptions{}); !st)
             return Status::Error("environment map " + st.message());
         auto in = OIIO::ImageInput::open(path);

@@ -7,7 +7,7 @@
 #include <ssdo/io.h>
 #include <ssdo/peel.h>
 
-#include "io/exr_check.h"
+#include "exr/check.h"
 #include "analytic_scene.h"
 #include "test_util.h"
 

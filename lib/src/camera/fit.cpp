@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "io/camera_fit.h"
+#include "camera/fit.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // check_exr_headers(): the OpenEXR header walk that runs before OpenImageIO opens a file
-// (see exr_check.h for what it refuses and why).
+// (see exr/check.h for what it refuses and why).
 //
 // The layout (OpenEXR's "File Layout" document; the library is the definition):
 //   magic 76 2f 31 01 | version: low byte 2, flags 0x200 single-part tiled, 0x400 long
@@ -11,7 +11,7 @@
 // Everything is little-endian. The reader streams through the headers: nothing it
 // allocates depends on a size the file declares.
 
-#include "io/exr_check.h"
+#include "exr/check.h"
 
 #include <sys/stat.h>
 

@@ -5,7 +5,7 @@
 //
 // The file is opened here on its own (read_frame() has already built the frame); only
 // headers, the main depth channel (to settle its convention against the frame) and the
-// layer channels are read. The main AOV mapping (io/aov.h) is redone with the same
+// layer channels are read. The main AOV mapping (aov/presets.h) is redone with the same
 // preset and overrides, so a layer is decoded exactly like the main depth: same
 // encoding (raw / neg / ramp), same kind (planar / ray / 1/z), same sign rule.
 
@@ -13,9 +13,9 @@
 #include <ssdo/peel.h>
 
 #include "core/guarded.h"
-#include "io/aov.h"
-#include "io/depth_rules.h"
-#include "io/exr_check.h"
+#include "aov/presets.h"
+#include "aov/depth_rules.h"
+#include "exr/check.h"
 
 #include <OpenImageIO/deepdata.h>
 #include <OpenImageIO/imageio.h>
@@ -314,7 +314,7 @@ Status settle_convention(Context& c)
         return Status::OK();
     const Frame& f = *c.frame;
     const bool ortho = f.camera.projection == Camera::Projection::Orthographic;
-    // read_frame's depth check (io/depth_rules.h), here to follow a main depth whose kind
+    // read_frame's depth check (aov/depth_rules.h), here to follow a main depth whose kind
     // the check found other than the preset's.
     io::DepthFit fit;
     for (std::size_t i = 0; i < c.npix; ++i)

@@ -10,7 +10,7 @@
 
 #include "core/guarded.h"
 
-#include "io/exr_check.h"
+#include "exr/check.h"
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
-// The rules for reading a depth channel, shared by read_frame (io/read.cpp: the frame's
-// own depth) and read_depth_layers (io/layers.cpp: further depths, read the way the main
+// The rules for reading a depth channel, shared by read_frame (aov/read.cpp: the frame's
+// own depth) and read_depth_layers (aov/layers.cpp: further depths, read the way the main
 // depth is): the sign rule, 1/z, the unprojection of planar depth or ray distance, and
 // the check of which kind a depth channel holds against the position AOV.
 

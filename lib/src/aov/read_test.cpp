@@ -8,8 +8,8 @@
 #include <ssdo/scene.h>
 #include <ssdo/version.h>
 
-#include "io/aov.h"
-#include "io/camera_fit.h"
+#include "aov/presets.h"
+#include "camera/fit.h"
 #include "test_util.h"
 
 #include <OpenImageIO/deepdata.h>

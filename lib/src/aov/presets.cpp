@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "io/aov.h"
+#include "aov/presets.h"
 
 #include <algorithm>
 #include <cctype>

@@ -12,10 +12,10 @@
 
 #include "core/guarded.h"
 #include "core/parallel.h"
-#include "io/aov.h"
-#include "io/depth_rules.h"
-#include "io/camera_fit.h"
-#include "io/exr_check.h"
+#include "aov/presets.h"
+#include "aov/depth_rules.h"
+#include "camera/fit.h"
+#include "exr/check.h"
 
 #include <OpenImageIO/imageio.h>
 

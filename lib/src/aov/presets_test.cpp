@@ -8,7 +8,7 @@
 #include <ssdo/io.h>
 #include <ssdo/scene.h>
 
-#include "io/aov.h"
+#include "aov/presets.h"
 #include "test_util.h"
 
 #include <OpenImageIO/imageio.h>
