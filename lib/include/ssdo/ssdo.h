@@ -17,8 +17,3 @@
 #include <ssdo/settings.h>
 #include <ssdo/status.h>
 #include <ssdo/version.h>
-
-namespace ssdo {
-/// The library's version string ("0.1.0").
-const char* version();
-}  // namespace ssdo

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <ssdo/ssdo.h>
+#include <ssdo/version.h>
 
 namespace ssdo {
 const char* version() { return SSDO_VERSION_STRING; }

@@ -4,8 +4,8 @@
 #include "core/huge_pages.h"
 #include "core/parallel.h"
 // The row kernels below also in AVX2, chosen at run time by the estimator's switch
-// (kernels.h says why the bits are the same).
-#include "estimate/kernels.h"
+// (core/simd.h says why the bits are the same).
+#include "core/simd.h"
 
 #include <algorithm>
 #include <cmath>

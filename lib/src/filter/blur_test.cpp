@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "filter/blur.h"
 
-#include "estimate/kernels.h"
+#include "core/simd.h"
 
 #include <gtest/gtest.h>
 

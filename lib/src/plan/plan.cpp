@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <ssdo/plan.h>
 
-#include "estimate/compose.h"
+#include "core/compose.h"
 
 #include <sstream>
 
