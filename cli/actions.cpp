@@ -70,8 +70,9 @@ ssdo::Status make_environment(const Options& opt, const ColorSetup& color, ssdo:
         env = ssdo::Environment::constant(opt.env_color[0], opt.env_color[1], opt.env_color[2]);
         return ssdo::Status::OK();
     }
-    return ssdo::Environment::load(opt.env_file, opt.env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y,
-                                   opt.env_rotate, env, &color.pipeline, color.env, color.working);
+    return ssdo::Environment::load(env, opt.env_file,
+                                   opt.env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y,
+                                   opt.env_rotate, &color.pipeline, color.env, color.working);
 }
 
 std::string preview_layer(const Options& opt, const ssdo::Result& r)
@@ -198,8 +199,7 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
     // requested effect can use them (plan_read_roles, plan.h).
     ssdo::ReadOptions read_options = opt.read;
     read_options.roles_wanted = ssdo::plan_read_roles(opt.settings);
-    read_options.threads = nthreads;
-    if (auto st = ssdo::read_frame(frame, job.in, read_options, &report); !st)
+    if (auto st = ssdo::read_frame(frame, job.in, read_options, &report, nthreads); !st)
         return failed(job.in, st);
     if (opt.verbosity >= 2)
         std::printf("%s", report.to_string().c_str());
@@ -249,11 +249,10 @@ FrameOutcome process_frame(const Options& opt, const ssdo::Environment& env, con
         // A view brings its own camera: a --camera-matrix given for the frame is not its.
         ssdo::ReadOptions view_read = opt.read;
         view_read.use_camera_pose = false;
-        view_read.threads = nthreads;
         for (const std::string& v : opt.views) {
             const std::string path = frame_path(v);
             views.emplace_back();
-            if (auto st = ssdo::read_frame(views.back(), path, view_read); !st)
+            if (auto st = ssdo::read_frame(views.back(), path, view_read, nullptr, nthreads); !st)
                 return failed(path, st.with_context("--view"));
         }
     }

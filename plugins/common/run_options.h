@@ -37,8 +37,8 @@ struct RunOptions {
             env = ssdo::Environment::constant(env_color[0], env_color[1], env_color[2]);
             return ssdo::Status::OK();
         }
-        return ssdo::Environment::load(env_file, env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y,
-                                       env_rotate, env);
+        return ssdo::Environment::load(env, env_file,
+                                       env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y, env_rotate);
     }
     /// The same metadata the CLI records in its output.
     std::vector<std::pair<std::string, std::string>> metadata(const ssdo::Frame& frame,

@@ -270,8 +270,7 @@ py::dict process_file(const std::string& in_path, const std::string& out_path, c
             // planned effects computed, known zeros written as zeros (plan.h).
             ssdo::ReadOptions read = o.read;
             read.roles_wanted = ssdo::plan_read_roles(o.settings);
-            read.threads = o.threads;
-            if (st = ssdo::read_frame(frame, in_path, read, &report); !st) {
+            if (st = ssdo::read_frame(frame, in_path, read, &report, o.threads); !st) {
                 context = in_path;
                 return;
             }

@@ -127,7 +127,7 @@ int main(int argc, char** argv)
     const ssdo::Environment sky = ssdo::Environment::constant(0.6f, 0.7f, 0.9f);
     // The map of --env into e, or a message (the Status names the file) and false.
     auto load_map = [&](ssdo::Environment& e) {
-        const ssdo::Status st = ssdo::Environment::load(env_path, up, 0.0f, e);
+        const ssdo::Status st = ssdo::Environment::load(e, env_path, up, 0.0f);
         if (!st)
             std::fprintf(stderr, "ssdo_bench_file: %s\n", st.message().c_str());
         return bool(st);

@@ -31,13 +31,13 @@ public:
 
     /// Uniform radiance from every direction (default: white, 1).
     static Environment constant(float r, float g, float b);
-    /// Loads a lat-long map with OpenImageIO (EXR, HDR, PNG, …).
+    /// Loads a lat-long map with OpenImageIO (EXR, HDR, PNG, …) into `dst`.
     /// With a colour pipeline the pixels are converted from `colorspace` (empty = from the
     /// file's metadata, else by type: integer files are sRGB textures, float files
     /// scene-linear; see default_colorspace_for_file) into `working_space`. Without one,
     /// integer files are linearised with the sRGB transfer function and float files
     /// taken as they are.
-    static Status load(const std::string& path, Up up, float rotate_degrees, Environment& out,
+    static Status load(Environment& dst, const std::string& path, Up up, float rotate_degrees,
                        const ColorPipeline* color = nullptr, const std::string& colorspace = "",
                        const std::string& working_space = "scene_linear");
     /// Builds from an in-memory lat-long RGB image (width × height × 3 floats).

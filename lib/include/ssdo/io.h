@@ -7,6 +7,7 @@
 /// mapping needs. Writing goes to a temporary file in the target directory, renamed
 /// over the target only when complete; an input is never overwritten.
 
+#include <ssdo/aov_image.h>
 #include <ssdo/frame.h>
 #include <ssdo/status.h>
 
@@ -81,10 +82,6 @@ struct ReadOptions {
     std::int64_t max_pixels = std::int64_t(1) << 28;
     /// Largest accepted channel count per part.
     int max_channels = 1024;
-    /// Threads of the read's own pixel passes (0 = all cores; the Frame is the same on any
-    /// count). OpenEXR's decompression threads are OpenImageIO's global "exr_threads"
-    /// attribute, which the caller owns (the CLI sets it from --threads).
-    int threads = 0;
     /// Horizontal field of view in degrees of a pinhole camera given by the caller
     /// (`--fov`; 0 = none). Alone it is a fallback: used when the file has no
     /// worldToCamera/worldToNDC and no fit from a world-space position AOV succeeds (the
@@ -134,7 +131,7 @@ struct ReadOptions {
 /// known when a file is read.
 Status check_aov_override(const std::string& role, const std::string& value);
 
-/// Reads and maps the AOVs of `path` into `frame` (camera space).
+/// Reads and maps the AOVs of `path` into `dst` (camera space).
 /// The camera comes from, in order: `options.camera` when `use_camera`; `camera_pose` with
 /// `fallback_hfov` / `fallback_ortho_width` when `use_camera_pose`; the EXR
 /// `worldToCamera` + `worldToNDC` attributes; a pinhole or orthographic camera fitted to a
@@ -144,11 +141,22 @@ Status check_aov_override(const std::string& role, const std::string& value);
 /// Data checks say in the report what they found and may correct a preset's assumption
 /// (normal encoding 0..1 vs signed, depth sign, normal space) — never an explicit --aov.
 /// A depth that looks like a normalised 0..1 ramp is refused as depth unless its range is
-/// given (`ramp=D0,D1`) or it is declared `raw`. `frame` is only assigned on success;
+/// given (`ramp=D0,D1`) or it is declared `raw`. `dst` is only assigned on success;
 /// `report` (optional) is filled as far as reading got, on failure too (what
-/// `ssdo inspect` prints).
-Status read_frame(Frame& frame, const std::string& path, const ReadOptions& options = {},
-                  AovReport* report = nullptr);
+/// `ssdo inspect` prints). `nthreads` runs the read's own pixel passes (the Frame is the
+/// same on any count); OpenEXR's decompression threads are OpenImageIO's global
+/// "exr_threads" attribute, which the caller owns (the CLI sets it from --threads).
+/// The same as reading the file into an AovImage and calling map_frame(), except that
+/// only the channels the mapping needs are read, in strips.
+Status read_frame(Frame& dst, const std::string& path, const ReadOptions& options = {},
+                  AovReport* report = nullptr, int nthreads = 0);
+
+/// Maps the AOVs of an image held in memory into `dst`, exactly as read_frame() maps a
+/// file's: the same presets, overrides, camera rules, data checks and report. Opens no
+/// file. Messages name `src.name`. The planes of the channels the mapping needs must be
+/// there (a missing one is an error naming the part and channel); others are not read.
+Status map_frame(Frame& dst, const AovImage& src, const ReadOptions& options = {}, AovReport* report = nullptr,
+                 int nthreads = 0);
 
 struct DepthLayer;  // peel.h
 

@@ -1,23 +1,22 @@
 // SPDX-License-Identifier: Apache-2.0
-// read_frame(): OpenEXR AOVs → a camera-space Frame.
+// map_frame() and read_frame(): renderer AOVs → a camera-space Frame.
 //
-// Order of work, so that a lying or broken file costs nothing: headers of every part are
-// read and checked against the limits, the channels are mapped to roles, and only then the
-// needed channel ranges are read, each read checked (OIIO 2.4 can return zeros for a
-// truncated part when its errors are not looked at). Then the values are decoded (depth
-// sign and ramps, 0..1 normals), the camera is found, everything goes to camera space, and
-// a few data checks compare what the preset assumed with what the pixels say.
+// Order of work: the channels are mapped to roles and the windows checked against the
+// limits before any pixel is touched (a file's pixels are read only then, only for the
+// mapped channels: exr/read.h). Then the values are decoded (depth sign and ramps, 0..1
+// normals), the camera is found, everything goes to camera space, and a few data checks
+// compare what the preset assumed with what the pixels say. The steps are the member
+// functions of FrameMapper, in the order finish() calls them.
 
 #include <ssdo/io.h>
 
+#include "aov/depth_rules.h"
+#include "aov/presets.h"
+#include "camera/fit.h"
+#include "core/blocks.h"
 #include "core/guarded.h"
 #include "core/parallel.h"
-#include "aov/presets.h"
-#include "aov/depth_rules.h"
-#include "camera/fit.h"
-#include "exr/check.h"
-
-#include <OpenImageIO/imageio.h>
+#include "exr/read.h"
 
 #include <algorithm>
 #include <array>
@@ -43,73 +42,35 @@ std::string fmt(const char* f, double a)
     return buf;
 }
 
-// fn(begin, end) over [0, n) in blocks of `block` items, the blocks spread over every core
-// (core/parallel.h). Each item belongs to one block, so what a pass writes per item does
-// not depend on the thread count; passes that sum or count collect per-block results and
-// combine them in block order (see block_results).
-// ReadOptions::threads of the read running on this thread (its passes are called from it).
+// The nthreads of the read running on this thread (its passes are called from it).
 thread_local int tl_read_threads = 0;
 
-void for_blocks(size_t n, const std::function<void(size_t, size_t)>& fn, size_t block = size_t(1) << 14)
+// fn(begin, end) over [0, n) in blocks (core/blocks.h), on the read's threads.
+void for_blocks(size_t n, const std::function<void(size_t, size_t)>& fn, size_t block = detail::kBlock)
 {
-    if (n == 0)
-        return;
-    block = std::max(block, n / (size_t(1) << 24) + 1);  // the block count fits an int
-    const size_t nb = (n + block - 1) / block;
-    if (nb == 1)
-        return fn(0, n);
-    parallel_for_tiles(int(nb), 1, 1, tl_read_threads,
-                       [&](const Tile& t) { fn(size_t(t.x0) * block, std::min(n, size_t(t.x1) * block)); });
+    detail::for_blocks(n, tl_read_threads, fn, block);
 }
 
-constexpr size_t kBlock = size_t(1) << 14;  // pixels per block of the passes below
+constexpr size_t kBlock = detail::kBlock;  // pixels per block of the passes below
 
-// One T per block of for_blocks' blocks, in block order: fn(begin, end, T&) fills it.
+// One T per block, in block order: fn(begin, end, T&) fills it.
 template <class T, class F>
 std::vector<T> block_results(size_t n, size_t block, F fn)
 {
-    const size_t nb = n ? (n + block - 1) / block : 0;
-    std::vector<T> out(nb);
-    for_blocks(
-        nb, [&](size_t b0, size_t b1) {
-            for (size_t b = b0; b < b1; ++b)
-                fn(b * block, std::min(n, (b + 1) * block), out[b]);
-        },
-        1);
-    return out;
+    return detail::block_results<T>(n, block, tl_read_threads, fn);
 }
 
 std::string pct(size_t n, size_t total) { return fmt("%.1f%%", total ? 100.0 * double(n) / double(total) : 0.0); }
 
-std::string oiio_error(OIIO::ImageInput* in)
-{
-    std::string e = in ? in->geterror() : std::string();
-    if (e.empty())
-        e = OIIO::geterror();
-    while (!e.empty() && (e.back() == '\n' || e.back() == ' '))
-        e.pop_back();
-    return e.empty() ? std::string("unknown OpenImageIO error") : e;
-}
-
 // A 4×4 matrix attribute (M44f or M44d) as doubles, Imath layout m[4*row + col].
-bool matrix_attribute(const OIIO::ImageSpec& spec, const char* name, double out[16])
+bool matrix_attribute(const AovPart& part, const char* name, double out[16])
 {
-    const OIIO::ParamValue* p = spec.find_attribute(name);
-    if (!p)
-        return false;
-    const OIIO::TypeDesc t = p->type();
-    const size_t count = size_t(p->nvalues()) * t.numelements() * t.aggregate;
-    if (count != 16)
-        return false;
-    if (t.basetype == OIIO::TypeDesc::FLOAT) {
-        const float* f = static_cast<const float*>(p->data());
-        for (int i = 0; i < 16; ++i)
-            out[i] = f[i];
-        return true;
-    }
-    if (t.basetype == OIIO::TypeDesc::DOUBLE) {
-        const double* d = static_cast<const double*>(p->data());
-        std::copy(d, d + 16, out);
+    for (const AovAttribute& a : part.attributes) {
+        if (a.name != name)
+            continue;
+        if ((a.kind != AovAttribute::Kind::Float && a.kind != AovAttribute::Kind::Double) || a.numbers.size() != 16)
+            return false;
+        std::copy(a.numbers.begin(), a.numbers.end(), out);
         return true;
     }
     return false;
@@ -225,14 +186,14 @@ std::string observed_sky(const Raw& raw, const io::Mapping& map, size_t npix)
     return s.empty() ? std::string("no background markers (every pixel is a surface)") : s;
 }
 
-Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, AovReport& rep)
+// The caller's camera options (ReadOptions: --fov, --ortho-width, --camera-matrix).
+struct CallerCamera {
+    bool intrinsics = false;  // a field of view or an orthographic width was given
+    std::string desc;         // "--fov 40 deg", for messages
+};
+
+Status check_caller_camera(const ReadOptions& opt, CallerCamera& cc)
 {
-    struct ThreadsScope {  // restored however the read ends
-        int saved = tl_read_threads;
-        explicit ThreadsScope(int n) { tl_read_threads = n; }
-        ~ThreadsScope() { tl_read_threads = saved; }
-    } threads_scope(opt.threads);
-    // ---- the caller's camera options ---------------------------------------------------------
     if (opt.fallback_hfov < 0 || !(opt.fallback_hfov < 180) || opt.fallback_ortho_width < 0 ||
         !std::isfinite(opt.fallback_ortho_width))
         return Status::Error("the field of view must be in (0, 180) degrees and the orthographic width positive");
@@ -245,48 +206,90 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     const std::string caller_desc = opt.fallback_hfov > 0 ? "--fov " + fmt("%g", opt.fallback_hfov) + " deg"
                                                           : "--ortho-width " + fmt("%g", opt.fallback_ortho_width);
 
-    if (Status s = io::check_exr_headers(path, opt); !s) return s;  // before OpenEXR believes a size
-    auto in = OIIO::ImageInput::open(path);
-    if (!in)
-        return Status::Error(path + ": cannot open: " + oiio_error(nullptr));
+    cc.intrinsics = caller_intrinsics;
+    cc.desc = caller_desc;
+    return Status::OK();
+}
 
-    // ---- headers --------------------------------------------------------------------------
-    std::vector<OIIO::ImageSpec> specs;
-    std::vector<io::PartInfo> parts;
-    for (int s = 0; s < 100000; ++s) {
-        if (!in->seek_subimage(s, 0))
-            break;
-        const OIIO::ImageSpec& spec = in->spec();
-        io::PartInfo part;
-        part.index = s;
-        part.name = spec.get_string_attribute("oiio:subimagename", spec.get_string_attribute("name"));
-        if (spec.nchannels > opt.max_channels || spec.nchannels < 0)
-            return Status::Error(path + ": part " + part.label() + " declares " + std::to_string(spec.nchannels) +
-                                 " channels, more than the limit of " + std::to_string(opt.max_channels));
-        part.channels.assign(spec.channelnames.begin(), spec.channelnames.end());
-        part.channels.resize(size_t(spec.nchannels));
-        part.deep = spec.deep;
-        for (const auto& a : spec.extra_attribs) {
-            part.attribute_names.push_back(a.name().string());
-            if (a.type() == OIIO::TypeString && a.nvalues() == 1)
-                part.string_attributes.push_back({a.name().string(), a.get_string()});
-        }
-        specs.push_back(spec);
-        parts.push_back(std::move(part));
+// The mapping of one AovImage into a Frame, step by step (the file header's comment).
+class FrameMapper {
+public:
+    FrameMapper(const AovImage& img, const ReadOptions& opt, const CallerCamera& cc, AovReport& rep)
+        : img_(img), path(img.name), opt(opt), rep(rep), caller_intrinsics(cc.intrinsics), caller_desc(cc.desc)
+    {
     }
-    in->geterror();  // the failed seek past the last part is not an error
-    if (parts.empty())
-        return Status::Error(path + ": no readable image in the file");
+    /// The mapping, the roles' checks and the windows, before any pixel is read.
+    Status prepare();
+    /// Per part, the channels the mapping reads (sorted).
+    const std::vector<std::vector<int>>& needed() const { return needed_; }
+    /// Everything after: the pixels of `img` (planes released as they are used when
+    /// `consume` is the same image) to `out`.
+    Status finish(Frame& out, AovImage* consume);
 
-    // ---- AOV mapping ---------------------------------------------------------------------
+private:
+    const AovImage& img_;
+    const std::string& path;
+    const ReadOptions& opt;
+    AovReport& rep;
+    const bool caller_intrinsics;
+    const std::string caller_desc;
+    std::vector<io::PartInfo> parts;
     io::Mapping map;
-    if (Status s = io::map_aovs(map, parts, opt.preset, opt.aov_overrides); !s)
-        return s.with_context(path);
-    rep.preset = map.preset ? map.preset->name : std::string("custom");
-    rep.confidence = map.confidence;
-    rep.preset_reason = map.reason;
-    rep.notes = map.notes;
-    auto fill_roles = [&]() {
+    std::vector<std::vector<int>> needed_;
+    int W = 0, H = 0, ox = 0, oy = 0, DW = 0, DH = 0;
+    size_t npix = 0;
+    Raw raw;
+    std::vector<std::uint8_t> valid;
+    bool depth_usable = false;
+    // The camera's inputs: the positions as the file has them and the foreground mask.
+    bool world_pos = false, camera_pos = false;
+    const std::vector<float>* Praw = nullptr;
+    std::vector<std::uint8_t> fg_mask;
+    size_t nfg = 0;
+    // The cameras measured and their results: a fitted camera is measured to choose it
+    // and again for the report below, a pass over every foreground pixel each time.
+    struct Measured {
+        Camera cam;
+        double mean, mx;
+    };
+    std::vector<Measured> measured;
+    Camera cam;
+    bool have_cam = false;
+    bool pose_known = false;  // false: the camera sits at the world origin for want of a pose
+    double w2c[16], w2n[16];
+    int pose_part = -1;  // a part with worldToCamera (perhaps without worldToNDC)
+    Frame f;
+    bool ortho = false;
+    bool reproj = false;  // the position AOV's reprojection error is measured
+    double reproj_mean = -1, reproj_max = -1;
+
+    void fill_roles();
+    void drop_unwanted_roles();
+    Status check_windows();
+    Status gather(AovImage* consume);
+    void mask_from_alpha();
+    void decode_normals();
+    Status decode_depth();
+    void find_foreground();
+    bool has_normal(size_t i) const;
+    bool is_fg(size_t i) const { return fg_mask[i] != 0; }
+    io::Correspondence correspondence(size_t i) const;
+    std::vector<io::Correspondence> subsample(size_t target) const;
+    void full_error(const Camera& c, double& mean, double& mx);
+    Camera caller_camera(const Mat4d& pose) const;
+    Status camera_given_or_in_file();
+    Status fit_world_camera();
+    void fit_camera_space_intrinsics();
+    Status settle_camera();
+    void to_camera_space();
+    void normals_to_camera(Space space);
+    void check_normals();
+    void check_depth_kind();
+    Status complete(Frame& out);
+};
+
+void FrameMapper::fill_roles()
+{
         rep.roles.clear();
         for (const io::RoleMatch& r : map.roles) {
             if (!r.found)
@@ -300,7 +303,57 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             rr.note = r.note;
             rep.roles.push_back(rr);
         }
-    };
+}
+
+void FrameMapper::drop_unwanted_roles()
+{
+    // Plan rule: channels and parts no planned effect needs are never read. A role the
+    // caller does not want (ReadOptions::roles_wanted) is dropped here, before the window
+    // checks and the reads, so a corrupt or missing part holding only such roles cannot
+    // fail the read. Albedo-free direct lighting needs the albedo to become radiance.
+    {
+        const bool want_direct = (opt.roles_wanted & kReadDirect) != 0;
+        const bool want_albedo = (opt.roles_wanted & kReadAlbedo) != 0 ||
+                                 (want_direct && map[Role::Direct].found && map[Role::Direct].space == Space::AlbedoFree);
+        for (const auto& [role, want] : {std::pair{Role::Albedo, want_albedo}, std::pair{Role::Direct, want_direct}}) {
+            io::RoleMatch& r = map[role];
+            if (!r.found || want)
+                continue;
+            AovReport::Role rr{role_name(role), parts[size_t(r.part)].label(), r.channel_names,
+                               io::space_name(r.space), encoding_text(r), "not read: no planned effect needs it"};
+            rep.not_read.push_back(std::move(rr));
+            r.found = false;
+        }
+        if (!rep.not_read.empty())
+            fill_roles();
+    }
+}
+
+Status FrameMapper::prepare()
+{
+    for (size_t s = 0; s < img_.parts.size(); ++s) {
+        const AovPart& p = img_.parts[s];
+        io::PartInfo part;
+        part.index = int(s);
+        part.name = p.name;
+        if (int(p.channels.size()) > opt.max_channels)
+            return Status::Error(path + ": part " + part.label() + " declares " + std::to_string(p.channels.size()) +
+                                 " channels, more than the limit of " + std::to_string(opt.max_channels));
+        part.channels = p.channels;
+        part.deep = p.deep;
+        for (const AovAttribute& a : p.attributes) {
+            part.attribute_names.push_back(a.name);
+            if (a.kind == AovAttribute::Kind::String)
+                part.string_attributes.push_back({a.name, a.text});
+        }
+        parts.push_back(std::move(part));
+    }
+    if (Status s = io::map_aovs(map, parts, opt.preset, opt.aov_overrides); !s)
+        return s.with_context(path);
+    rep.preset = map.preset ? map.preset->name : std::string("custom");
+    rep.confidence = map.confidence;
+    rep.preset_reason = map.reason;
+    rep.notes = map.notes;
     fill_roles();
     if (map.preset)
         rep.sky = map.preset->sky;
@@ -323,34 +376,39 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                              io::describe_patterns(Role::Position, shown) + ", " +
                              io::describe_patterns(Role::Depth, shown) + "; channels present: " +
                              io::list_channels(parts) + ")");
-    // Plan rule: channels and parts no planned effect needs are never read. A role the
-    // caller does not want (ReadOptions::roles_wanted) is dropped here, before the window
-    // checks and the reads, so a corrupt or missing part holding only such roles cannot
-    // fail the read. Albedo-free direct lighting needs the albedo to become radiance.
-    {
-        const bool want_direct = (opt.roles_wanted & kReadDirect) != 0;
-        const bool want_albedo = (opt.roles_wanted & kReadAlbedo) != 0 ||
-                                 (want_direct && map[Role::Direct].found && map[Role::Direct].space == Space::AlbedoFree);
-        for (const auto& [role, want] : {std::pair{Role::Albedo, want_albedo}, std::pair{Role::Direct, want_direct}}) {
-            io::RoleMatch& r = map[role];
-            if (!r.found || want)
-                continue;
-            AovReport::Role rr{role_name(role), parts[size_t(r.part)].label(), r.channel_names,
-                               io::space_name(r.space), encoding_text(r), "not read: no planned effect needs it"};
-            rep.not_read.push_back(std::move(rr));
-            r.found = false;
-        }
-        if (!rep.not_read.empty())
-            fill_roles();
+    drop_unwanted_roles();
+    if (Status s = check_windows(); !s)
+        return s;
+    // The channels to read, per part, and what is decoded for the plan's "channels read"
+    // (a gap of one or two unused channels inside a run is read through: exr/read.h).
+    needed_.assign(parts.size(), {});
+    for (size_t pi = 0; pi < parts.size(); ++pi) {
+        std::vector<int>& chans = needed_[pi];
+        for (const io::RoleMatch& r : map.roles)
+            if (r.found && size_t(r.part) == pi)
+                chans.insert(chans.end(), r.channel_index.begin(), r.channel_index.end());
+        std::sort(chans.begin(), chans.end());
+        chans.erase(std::unique(chans.begin(), chans.end()), chans.end());
     }
+    const std::vector<exr::ChannelRun> runs = exr::channel_runs(needed_);
+    for (size_t k = 0; k < runs.size(); ++k) {
+        if (k == 0 || runs[k - 1].part != runs[k].part)
+            rep.channels_read.push_back("part " + parts[runs[k].part].label() + ":");
+        for (int c = runs[k].first; c < runs[k].last; ++c)
+            rep.channels_read.back() += (rep.channels_read.back().back() == ':' ? " " : ", ") +
+                                        parts[runs[k].part].channels[size_t(c)];
+    }
+    return Status::OK();
+}
 
-    // ---- windows and limits (before any pixel buffer exists) ----------------------------
-    const OIIO::ImageSpec& ref = specs[size_t(map[Role::Normal].part)];
+Status FrameMapper::check_windows()
+{
+    const AovPart& ref = img_.parts[size_t(map[Role::Normal].part)];
     const std::string ref_label = parts[size_t(map[Role::Normal].part)].label();
     for (const io::RoleMatch& r : map.roles) {
         if (!r.found)
             continue;
-        const OIIO::ImageSpec& sp = specs[size_t(r.part)];
+        const AovPart& sp = img_.parts[size_t(r.part)];
         if (sp.x != ref.x || sp.y != ref.y || sp.width != ref.width || sp.height != ref.height)
             return Status::Error(path + ": part " + parts[size_t(r.part)].label() + " (" + role_name(r.role) +
                                  ") has a different data window than part " + ref_label + " (normal)");
@@ -370,163 +428,62 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                              std::to_string(opt.max_pixels) + " pixels");
     if (ref.full_width <= 0 || ref.full_height <= 0)
         return Status::Error(path + ": empty display window");
-    const int W = ref.width, H = ref.height;
-    const size_t npix = size_t(npix64);
-    const int ox = ref.x - ref.full_x, oy = ref.y - ref.full_y;
-    const int DW = ref.full_width, DH = ref.full_height;
+    W = ref.width, H = ref.height;
+    npix = size_t(npix64);
+    ox = ref.x - ref.full_x, oy = ref.y - ref.full_y;
+    DW = ref.full_width, DH = ref.full_height;
     rep.data_window = std::to_string(W) + "x" + std::to_string(H) + " at (" + std::to_string(ox) + ", " +
                       std::to_string(oy) + ") in a " + std::to_string(DW) + "x" + std::to_string(DH) +
                       " display window";
+    return Status::OK();
+}
 
-    // ---- pixels: only the mapped channels, in contiguous runs per part ------------------
-    // Read in strips of rows through a small scratch buffer, never the whole window at once.
-    // Before any window-sized buffer exists, the last strip of every read is done: a file
-    // that declares a huge window but holds a few rows (a truncated or lying file) fails on
-    // its missing data, not by allocating gigabytes for rows that are not there.
-    struct Run {
-        size_t part;
-        int first, last;  // channels [first, last)
-    };
-    std::vector<Run> runs;
-    for (size_t pi = 0; pi < parts.size(); ++pi) {
-        std::vector<int> chans;
-        for (const io::RoleMatch& r : map.roles)
-            if (r.found && size_t(r.part) == pi)
-                chans.insert(chans.end(), r.channel_index.begin(), r.channel_index.end());
-        std::sort(chans.begin(), chans.end());
-        chans.erase(std::unique(chans.begin(), chans.end()), chans.end());
-        // Runs of needed channels; a gap of one or two unused channels is read through
-        // rather than paying another decode of the whole part.
-        for (int c : chans) {
-            if (!runs.empty() && runs.back().part == pi && c - runs.back().last <= 2)
-                runs.back().last = c + 1;
-            else
-                runs.push_back({pi, c, c + 1});
-        }
-    }
-    for (size_t k = 0; k < runs.size(); ++k) {  // what is decoded, for the plan's "channels read"
-        if (k == 0 || runs[k - 1].part != runs[k].part)
-            rep.channels_read.push_back("part " + parts[runs[k].part].label() + ":");
-        for (int c = runs[k].first; c < runs[k].last; ++c)
-            rep.channels_read.back() += (rep.channels_read.back().back() == ':' ? " " : ", ") +
-                                        parts[runs[k].part].channels[size_t(c)];
-    }
-    // The reads. OpenEXR decompresses a whole chunk (16 or 32 scanlines, or a tile) with
-    // every channel in it whichever channels are asked for, so each separate read of a part
-    // decodes the part again (two runs cost two decodes: most of read_frame's time). Runs of
-    // a part are read in one call over their span when the unused channels in between are
-    // no more than the used ones: those only pass through the strip scratch (a few rows),
-    // never into a window-sized buffer, so the peak memory hardly moves. Runs further apart
-    // stay separate calls, made strip by strip one after the other, where OpenEXR's line
-    // buffers still hold the decoded chunks for the second call.
-    struct Read {
-        size_t part;
-        int first, last;  // channels [first, last)
-        size_t run;       // its first run: the channels a failed read is reported under
-        int used;         // channels of its runs
-    };
-    std::vector<Read> reads;
-    for (size_t k = 0; k < runs.size(); ++k) {
-        const Run& r = runs[k];
-        const int used = r.last - r.first;
-        if (!reads.empty() && reads.back().part == r.part &&
-            r.last - reads.back().first <= 2 * (reads.back().used + used)) {
-            reads.back().last = r.last;
-            reads.back().used += used;
-        } else {
-            reads.push_back({r.part, r.first, r.last, k, used});
-        }
-    }
-    // Strips: whole tile rows for tiled parts, ~64 rows (a multiple of every EXR scanline
-    // block) for scanline ones, fewer for very wide windows.
-    auto strip_rows = [&](const OIIO::ImageSpec& sp) {
-        const int budget = int(std::max<std::int64_t>(1, std::min<std::int64_t>(64, (std::int64_t(1) << 22) / W)));
-        if (sp.tile_width > 0 && sp.tile_height > 0)
-            return sp.tile_height * std::max(1, budget / sp.tile_height);
-        return budget;
-    };
-    std::vector<float> scratch;
-    auto read_rows = [&](const Read& rd, int r0, int r1, std::vector<float>& buf) {
-        const OIIO::ImageSpec& sp = specs[rd.part];
-        const int nc = rd.last - rd.first;
-        buf.resize(size_t(r1 - r0) * size_t(W) * size_t(nc));
-        bool ok;
-        if (sp.tile_width > 0)
-            ok = in->read_tiles(int(rd.part), 0, sp.x, sp.x + sp.width, sp.y + r0, sp.y + r1, sp.z,
-                                sp.z + std::max(1, sp.depth), rd.first, rd.last, OIIO::TypeFloat, buf.data());
-        else
-            ok = in->read_scanlines(int(rd.part), 0, sp.y + r0, sp.y + r1, sp.z, rd.first, rd.last, OIIO::TypeFloat,
-                                    buf.data());
-        if (!ok || in->has_error()) {
-            const Run& run = runs[rd.run];
-            return Status::Error(path + ": part " + parts[run.part].label() + ": reading channels " +
-                                 parts[run.part].channels[size_t(run.first)] + " .. " +
-                                 parts[run.part].channels[size_t(run.last - 1)] + " (rows " + std::to_string(r0) +
-                                 ".." + std::to_string(r1 - 1) + ") failed: " + oiio_error(in.get()));
-        }
-        return Status::OK();
-    };
-    // The last strips are kept (a strip each) and used below rather than decoded again.
-    std::vector<std::vector<float>> last_strip(reads.size());
-    for (size_t g = 0; g < reads.size(); ++g) {
-        const int rows = strip_rows(specs[reads[g].part]);
-        const int last0 = ((H - 1) / rows) * rows;
-        if (Status s = read_rows(reads[g], last0, H, last_strip[g]); !s)
-            return s;
-    }
-    Raw raw;
+// The mapped channels' planes → the roles' interleaved buffers. With `consume`, a plane
+// is released once the last role that uses it is copied.
+Status FrameMapper::gather(AovImage* consume)
+{
+    std::vector<std::vector<int>> uses(img_.parts.size());
+    for (size_t p = 0; p < img_.parts.size(); ++p)
+        uses[p].assign(img_.parts[p].channels.size(), 0);
     for (const io::RoleMatch& r : map.roles)
         if (r.found)
-            raw.data[int(r.role)].assign(npix * size_t(ncomp(r.role)), 0.0f);
-    // Rows [r0, r1) of read rd, in buf (nc channels per pixel) → the roles' buffers, on
-    // every core.
-    auto scatter = [&](const Read& rd, int r0, int r1, const std::vector<float>& buf) {
-        const size_t nc = size_t(rd.last - rd.first);
-        const size_t base = size_t(r0) * size_t(W), n = size_t(r1 - r0) * size_t(W);
-        for_blocks(n, [&](size_t b, size_t e) {
-            for (const io::RoleMatch& r : map.roles) {
-                if (!r.found || r.part != int(rd.part))
-                    continue;
-                std::vector<float>& dst = raw.data[int(r.role)];
-                const size_t k = size_t(ncomp(r.role));
-                for (size_t c = 0; c < k; ++c) {
-                    const int ci = r.channel_index[c];
-                    if (ci < rd.first || ci >= rd.last)
-                        continue;
-                    const float* src = buf.data() + (ci - rd.first);
-                    float* d = dst.data() + base * k + c;
-                    for (size_t i = b; i < e; ++i)
-                        d[i * k] = src[i * nc];
-                }
-            }
-        });
-    };
-    for (size_t g0 = 0; g0 < reads.size();) {
-        size_t g1 = g0;  // reads [g0, g1) are this part's
-        while (g1 < reads.size() && reads[g1].part == reads[g0].part)
-            ++g1;
-        const int rows = strip_rows(specs[reads[g0].part]);
-        const int last0 = ((H - 1) / rows) * rows;
-        for (size_t g = g0; g < g1; ++g) {
-            scatter(reads[g], last0, H, last_strip[g]);
-            std::vector<float>().swap(last_strip[g]);
+            for (int ci : r.channel_index)
+                ++uses[size_t(r.part)][size_t(ci)];
+    for (const io::RoleMatch& r : map.roles) {
+        if (!r.found)
+            continue;
+        const AovPart& part = img_.parts[size_t(r.part)];
+        for (size_t c = 0; c < r.channel_index.size(); ++c) {
+            const size_t ci = size_t(r.channel_index[c]);
+            if (ci >= part.planes.size() || part.planes[ci].size() != npix)
+                return Status::Error(path + ": part " + parts[size_t(r.part)].label() + ": channel " +
+                                     part.channels[ci] + " (" + role_name(r.role) + ") has " +
+                                     (ci < part.planes.size() && !part.planes[ci].empty()
+                                          ? std::to_string(part.planes[ci].size()) + " values, not " +
+                                                std::to_string(npix)
+                                          : std::string("no pixels")));
         }
-        for (int r0 = 0; r0 < last0; r0 += rows) {
-            const int r1 = std::min(H, r0 + rows);
-            for (size_t g = g0; g < g1; ++g) {
-                if (Status s = read_rows(reads[g], r0, r1, scratch); !s)
-                    return s;
-                scatter(reads[g], r0, r1, scratch);
-            }
+        const size_t k = size_t(ncomp(r.role));
+        std::vector<float>& dst = raw.data[int(r.role)];
+        dst.assign(npix * k, 0.0f);
+        for (size_t c = 0; c < k; ++c) {
+            const size_t ci = size_t(r.channel_index[c]);
+            const float* src = part.planes[ci].data();
+            float* d = dst.data() + c;
+            for_blocks(npix, [&](size_t b, size_t e) {
+                for (size_t i = b; i < e; ++i)
+                    d[i * k] = src[i];
+            });
+            if (consume && --uses[size_t(r.part)][ci] == 0)
+                std::vector<float>().swap(consume->parts[size_t(r.part)].planes[ci]);
         }
-        g0 = g1;
     }
-    std::vector<float>().swap(scratch);
-    in->close();
-    rep.sky += std::string(rep.sky.empty() ? "" : "; ") + "seen: " + observed_sky(raw, map, npix);
+    return Status::OK();
+}
 
-    // ---- foreground mask from alpha ---------------------------------------------------------
-    std::vector<std::uint8_t> valid(npix, 1);
+void FrameMapper::mask_from_alpha()
+{
+    valid.assign(npix, 1);
     if (map[Role::Alpha].found) {
         const auto& a = raw.data[int(Role::Alpha)];
         for_blocks(npix, [&](size_t b, size_t e) {
@@ -535,78 +492,83 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                     valid[i] = 0;
         });
     }
+}
 
-    // ---- normals: encoding ------------------------------------------------------------------
+// Normals: the encoding (signed or 0..1), checked against the pixels.
+void FrameMapper::decode_normals()
+{
     io::RoleMatch& nm = map[Role::Normal];
     std::vector<float>& Nraw = raw.data[int(Role::Normal)];
-    {
-        // Unit normals stored signed have |c| = 1; stored as c = n/2 + 1/2 they have all
-        // components in [0, 1] and |2c − 1| = 1. A handful of pixels cannot tell; thousands can.
-        struct Fits {
-            size_t n = 0, fits_signed = 0, fits_unit01 = 0;
-        };
+    // Unit normals stored signed have |c| = 1; stored as c = n/2 + 1/2 they have all
+    // components in [0, 1] and |2c − 1| = 1. A handful of pixels cannot tell; thousands can.
+    struct Fits {
         size_t n = 0, fits_signed = 0, fits_unit01 = 0;
-        for (const Fits& f : block_results<Fits>(npix, kBlock, [&](size_t b, size_t e, Fits& f) {
-                 for (size_t i = b; i < e; ++i) {
-                     const float* c = &Nraw[3 * i];
-                     if (!valid[i] || !std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(c[2]))
-                         continue;
-                     if (c[0] == 0 && c[1] == 0 && c[2] == 0)
-                         continue;
-                     ++f.n;
-                     const double ls = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
-                     f.fits_signed += std::fabs(ls - 1) < 0.05 ? 1 : 0;
-                     const double u[3] = {2.0 * c[0] - 1, 2.0 * c[1] - 1, 2.0 * c[2] - 1};
-                     const bool in01 = c[0] >= -1e-3f && c[1] >= -1e-3f && c[2] >= -1e-3f && c[0] <= 1.001f &&
-                                       c[1] <= 1.001f && c[2] <= 1.001f;
-                     const double lu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-                     f.fits_unit01 += (in01 && std::fabs(lu - 1) < 0.05) ? 1 : 0;
-                 }
-             }))
-            n += f.n, fits_signed += f.fits_signed, fits_unit01 += f.fits_unit01;
-        const std::string ch = nm.channel_names[0];
-        if (n >= 16 && !nm.encoding_explicit) {
-            if (nm.encoding == Encoding::Raw && fits_unit01 >= 0.9 * double(n) && fits_signed < 0.5 * double(n)) {
-                nm.encoding = Encoding::Unit01;
-                rep.notes.push_back("normal " + ch + ": stored 0..1 (" + pct(fits_unit01, n) +
-                                    " of the pixels have |2c - 1| = 1, " + pct(fits_signed, n) +
-                                    " have |c| = 1): read as n = 2c - 1 (say --aov normal=:signed if that is wrong)");
-            } else if (nm.encoding == Encoding::Unit01 && fits_signed >= 0.9 * double(n) &&
-                       fits_unit01 < 0.5 * double(n)) {
-                nm.encoding = Encoding::Raw;
-                rep.notes.push_back("normal " + ch + ": stored signed (" + pct(fits_signed, n) +
-                                    " of the pixels have |c| = 1), not 0..1 as the preset expects: read as they are");
-            }
+    };
+    size_t n = 0, fits_signed = 0, fits_unit01 = 0;
+    for (const Fits& f : block_results<Fits>(npix, kBlock, [&](size_t b, size_t e, Fits& f) {
+             for (size_t i = b; i < e; ++i) {
+                 const float* c = &Nraw[3 * i];
+                 if (!valid[i] || !std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(c[2]))
+                     continue;
+                 if (c[0] == 0 && c[1] == 0 && c[2] == 0)
+                     continue;
+                 ++f.n;
+                 const double ls = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
+                 f.fits_signed += std::fabs(ls - 1) < 0.05 ? 1 : 0;
+                 const double u[3] = {2.0 * c[0] - 1, 2.0 * c[1] - 1, 2.0 * c[2] - 1};
+                 const bool in01 = c[0] >= -1e-3f && c[1] >= -1e-3f && c[2] >= -1e-3f && c[0] <= 1.001f &&
+                                   c[1] <= 1.001f && c[2] <= 1.001f;
+                 const double lu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+                 f.fits_unit01 += (in01 && std::fabs(lu - 1) < 0.05) ? 1 : 0;
+             }
+         }))
+        n += f.n, fits_signed += f.fits_signed, fits_unit01 += f.fits_unit01;
+    const std::string ch = nm.channel_names[0];
+    if (n >= 16 && !nm.encoding_explicit) {
+        if (nm.encoding == Encoding::Raw && fits_unit01 >= 0.9 * double(n) && fits_signed < 0.5 * double(n)) {
+            nm.encoding = Encoding::Unit01;
+            rep.notes.push_back("normal " + ch + ": stored 0..1 (" + pct(fits_unit01, n) +
+                                " of the pixels have |2c - 1| = 1, " + pct(fits_signed, n) +
+                                " have |c| = 1): read as n = 2c - 1 (say --aov normal=:signed if that is wrong)");
+        } else if (nm.encoding == Encoding::Unit01 && fits_signed >= 0.9 * double(n) &&
+                   fits_unit01 < 0.5 * double(n)) {
+            nm.encoding = Encoding::Raw;
+            rep.notes.push_back("normal " + ch + ": stored signed (" + pct(fits_signed, n) +
+                                " of the pixels have |c| = 1), not 0..1 as the preset expects: read as they are");
         }
-        const size_t fits = nm.encoding == Encoding::Unit01 ? fits_unit01 : fits_signed;
-        if (n >= 16 && fits < 0.5 * double(n))
-            rep.notes.push_back("warning: normal " + ch + ": only " + pct(fits, n) +
-                                " of the foreground normals have unit length in the " +
-                                (nm.encoding == Encoding::Unit01 ? "unit01" : "signed") + " encoding");
-        const bool unit01 = nm.encoding == Encoding::Unit01;
-        for_blocks(npix, [&](size_t b, size_t e) {
-            for (size_t i = b; i < e; ++i) {
-                float* c = &Nraw[3 * i];
-                // A zero normal marks background (design.md); so does one too short to have a
-                // direction (denormals), which a renormalising transform would otherwise turn
-                // into a unit vector. In 0..1 storage black is background: c = 0 encodes no
-                // unit vector.
-                const double len = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
-                if (!(len > 1e-6)) {
-                    if (std::isfinite(len))
-                        c[0] = c[1] = c[2] = 0;
-                    continue;
-                }
-                if (unit01)
-                    for (int k = 0; k < 3; ++k)
-                        c[k] = 2.0f * c[k] - 1.0f;
-            }
-        });
     }
+    const size_t fits = nm.encoding == Encoding::Unit01 ? fits_unit01 : fits_signed;
+    if (n >= 16 && fits < 0.5 * double(n))
+        rep.notes.push_back("warning: normal " + ch + ": only " + pct(fits, n) +
+                            " of the foreground normals have unit length in the " +
+                            (nm.encoding == Encoding::Unit01 ? "unit01" : "signed") + " encoding");
+    const bool unit01 = nm.encoding == Encoding::Unit01;
+    for_blocks(npix, [&](size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) {
+            float* c = &Nraw[3 * i];
+            // A zero normal marks background (design.md); so does one too short to have a
+            // direction (denormals), which a renormalising transform would otherwise turn
+            // into a unit vector. In 0..1 storage black is background: c = 0 encodes no
+            // unit vector.
+            const double len = std::sqrt(double(c[0]) * c[0] + double(c[1]) * c[1] + double(c[2]) * c[2]);
+            if (!(len > 1e-6)) {
+                if (std::isfinite(len))
+                    c[0] = c[1] = c[2] = 0;
+                continue;
+            }
+            if (unit01)
+                for (int k = 0; k < 3; ++k)
+                    c[k] = 2.0f * c[k] - 1.0f;
+        }
+    });
+}
 
-    // ---- depth: encoding, sign, ramps -------------------------------------------------------
+// Depth: the encoding, the sign and ramps; a depth that cannot be used is refused, or
+// (with positions) noted and left out.
+Status FrameMapper::decode_depth()
+{
     io::RoleMatch& dm = map[Role::Depth];
-    bool depth_usable = dm.found;
+    depth_usable = dm.found;
     std::string depth_problem;
     if (dm.found) {
         std::vector<float>& z = raw.data[int(Role::Depth)];
@@ -696,8 +658,16 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
         }
     }
     fill_roles();  // the encodings the data checks settled on
+    return Status::OK();
+}
 
-    // ---- positions in a camera space: ssdo's right away -------------------------------------
+// Positions in a camera space become ssdo's right away; then the foreground pixels with
+// positions, seen at their pixel centres: the samples for fitting / checking the camera.
+// Streamed, not stored: at 4K a vector of every pixel's correspondence would cost more
+// than the frame itself. Decided once, as a mask: nothing it depends on (valid, the raw
+// positions and normals) changes while it is used.
+void FrameMapper::find_foreground()
+{
     io::RoleMatch& pm = map[Role::Position];
     if (pm.found && pm.space == Space::CameraLH) {
         float* P = raw.data[int(Role::Position)].data();
@@ -706,19 +676,9 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                 P[3 * i + 2] *= -1.0f;
         });
     }
-    const bool world_pos = pm.found && pm.space == Space::World;
-    const bool camera_pos = pm.found && !world_pos;
-    const std::vector<float>* Praw = pm.found ? &raw.data[int(Role::Position)] : nullptr;
-    auto has_normal = [&](size_t i) {
-        const float* n = &Nraw[3 * i];
-        return std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2]) && (n[0] != 0 || n[1] != 0 || n[2] != 0);
-    };
-    // Foreground pixels with positions, seen at their pixel centres: the samples for
-    // fitting / checking the camera. Streamed, not stored: at 4K a vector of every pixel's
-    // correspondence would cost more than the frame itself.
-    // Decided once, as a mask: nothing it depends on (valid, the raw positions and normals)
-    // changes while it is used below.
-    std::vector<std::uint8_t> fg_mask;
+    world_pos = pm.found && pm.space == Space::World;
+    camera_pos = pm.found && !world_pos;
+    Praw = pm.found ? &raw.data[int(Role::Position)] : nullptr;
     if (pm.found) {
         fg_mask.resize(npix);
         for_blocks(npix, [&](size_t b, size_t e) {
@@ -731,113 +691,118 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             }
         });
     }
-    auto is_fg = [&](size_t i) { return fg_mask[i] != 0; };
-    auto correspondence = [&](size_t i) {
-        io::Correspondence c;
-        for (int k = 0; k < 3; ++k)
-            c.X[k] = (*Praw)[3 * i + size_t(k)];
-        c.u = ox + int(i % size_t(W)) + 0.5;
-        c.v = oy + int(i / size_t(W)) + 0.5;
-        return c;
-    };
-    size_t nfg = 0;
     if (pm.found)
         for (size_t c : block_results<size_t>(npix, kBlock, [&](size_t b, size_t e, size_t& n) {
                  for (size_t i = b; i < e; ++i)
                      n += fg_mask[i];
              }))
             nfg += c;
-    // A few thousand well-spread samples pin the 11 unknowns down.
-    auto subsample = [&](size_t target) {
-        std::vector<io::Correspondence> s;
-        if (!world_pos || nfg == 0)
-            return s;
-        const size_t stride = std::max<size_t>(1, nfg / target);
-        size_t k = 0;
-        for (size_t i = 0; i < npix; ++i)
-            if (is_fg(i) && (k++ % stride) == 0)
-                s.push_back(correspondence(i));
+}
+
+bool FrameMapper::has_normal(size_t i) const
+{
+    const float* n = &raw.data[int(Role::Normal)][3 * i];
+    return std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2]) && (n[0] != 0 || n[1] != 0 || n[2] != 0);
+}
+
+io::Correspondence FrameMapper::correspondence(size_t i) const
+{
+    io::Correspondence c;
+    for (int k = 0; k < 3; ++k)
+        c.X[k] = (*Praw)[3 * i + size_t(k)];
+    c.u = ox + int(i % size_t(W)) + 0.5;
+    c.v = oy + int(i / size_t(W)) + 0.5;
+    return c;
+}
+
+// A few thousand well-spread samples pin the 11 unknowns down.
+std::vector<io::Correspondence> FrameMapper::subsample(size_t target) const
+{
+    std::vector<io::Correspondence> s;
+    if (!world_pos || nfg == 0)
         return s;
-    };
-    // The cameras measured and their results: a fitted camera is measured to choose it
-    // and again for the report below, a pass over every foreground pixel each time.
-    struct Measured {
-        Camera cam;
-        double mean, mx;
-    };
-    std::vector<Measured> measured;
+    const size_t stride = std::max<size_t>(1, nfg / target);
+    size_t k = 0;
+    for (size_t i = 0; i < npix; ++i)
+        if (is_fg(i) && (k++ % stride) == 0)
+            s.push_back(correspondence(i));
+    return s;
+}
+
+// The error reported is over every foreground pixel. World positions go through the
+// whole camera, camera-space ones through its projection only.
+// The per-pixel errors are computed on every core a band of pixels at a time, then
+// summed in pixel order: the mean has the same bits as one pass would give.
+void FrameMapper::full_error(const Camera& c, double& mean, double& mx)
+{
     auto same_geometry = [](const Camera& a, const Camera& b) {
         return a.projection == b.projection && a.width == b.width && a.height == b.height && a.fx == b.fx &&
                a.fy == b.fy && a.cx == b.cx && a.cy == b.cy && a.world_to_camera == b.world_to_camera;
     };
-    // The error reported is over every foreground pixel. World positions go through the
-    // whole camera, camera-space ones through its projection only.
-    // The per-pixel errors are computed on every core a band of pixels at a time, then
-    // summed in pixel order: the mean has the same bits as one pass would give.
-    auto full_error = [&](const Camera& c, double& mean, double& mx) {
-        for (const Measured& m : measured)
-            if (same_geometry(m.cam, c)) {
-                mean = m.mean, mx = m.mx;
-                return;
-            }
-        double sum = 0;
-        size_t n = 0;
-        mean = mx = -1;
-        const size_t band = std::min(npix, size_t(1) << 18);
-        std::vector<double> err(band);
-        for (size_t b0 = 0; b0 < npix; b0 += band) {
-            const size_t b1 = std::min(npix, b0 + band);
-            for_blocks(b1 - b0, [&](size_t b, size_t e) {
-                for (size_t i = b0 + b; i < b0 + e; ++i) {
-                    if (!is_fg(i))
-                        continue;
-                    const io::Correspondence p = correspondence(i);
-                    double d;
-                    if (world_pos) {
-                        d = io::reprojection_distance(c, p.X, p.u, p.v);
-                    } else {
-                        const float q[3] = {float(p.X[0]), float(p.X[1]), float(p.X[2])};
-                        float u, v;
-                        d = c.project(q, u, v) ? io::pixel_distance(double(u) - p.u, double(v) - p.v) : -1;
-                    }
-                    if (!(d >= 0 && d <= 1e30))
-                        d = 1e30;  // behind the camera (or projected to infinity): as wrong as it gets
-                    err[i - b0] = d;
-                }
-            });
-            for (size_t i = b0; i < b1; ++i) {
+    for (const Measured& m : measured)
+        if (same_geometry(m.cam, c)) {
+            mean = m.mean, mx = m.mx;
+            return;
+        }
+    double sum = 0;
+    size_t n = 0;
+    mean = mx = -1;
+    const size_t band = std::min(npix, size_t(1) << 18);
+    std::vector<double> err(band);
+    for (size_t b0 = 0; b0 < npix; b0 += band) {
+        const size_t b1 = std::min(npix, b0 + band);
+        for_blocks(b1 - b0, [&](size_t b, size_t e) {
+            for (size_t i = b0 + b; i < b0 + e; ++i) {
                 if (!is_fg(i))
                     continue;
-                const double e = err[i - b0];
-                sum += e, mx = std::max(mx, e), ++n;
+                const io::Correspondence p = correspondence(i);
+                double d;
+                if (world_pos) {
+                    d = io::reprojection_distance(c, p.X, p.u, p.v);
+                } else {
+                    const float q[3] = {float(p.X[0]), float(p.X[1]), float(p.X[2])};
+                    float u, v;
+                    d = c.project(q, u, v) ? io::pixel_distance(double(u) - p.u, double(v) - p.v) : -1;
+                }
+                if (!(d >= 0 && d <= 1e30))
+                    d = 1e30;  // behind the camera (or projected to infinity): as wrong as it gets
+                err[i - b0] = d;
             }
+        });
+        for (size_t i = b0; i < b1; ++i) {
+            if (!is_fg(i))
+                continue;
+            const double e = err[i - b0];
+            sum += e, mx = std::max(mx, e), ++n;
         }
-        if (n)
-            mean = sum / double(n);
-        measured.push_back({c, mean, mx});
-    };
-    auto caller_camera = [&](const Mat4d& pose) {
-        Camera c;
-        if (opt.fallback_hfov > 0) {
-            c = Camera::perspective_fov(DW, DH, opt.fallback_hfov, pose);
-        } else {
-            c.projection = Camera::Projection::Orthographic;
-            c.width = DW, c.height = DH;
-            c.fx = c.fy = double(DW) / opt.fallback_ortho_width;
-            c.cx = 0.5 * DW, c.cy = 0.5 * DH;
-            c.world_to_camera = pose;
-        }
-        return c;
-    };
+    }
+    if (n)
+        mean = sum / double(n);
+    measured.push_back({c, mean, mx});
+}
 
-    // ---- camera -----------------------------------------------------------------------------
-    Camera cam;
-    bool have_cam = false;
-    bool pose_known = false;  // false: the camera sits at the world origin for want of a pose
-    double w2c[16], w2n[16];
-    int pose_part = -1;  // a part with worldToCamera (perhaps without worldToNDC)
-    for (size_t p = 0; p < specs.size() && pose_part < 0; ++p)
-        if (matrix_attribute(specs[p], "worldToCamera", w2c))
+Camera FrameMapper::caller_camera(const Mat4d& pose) const
+{
+    Camera c;
+    if (opt.fallback_hfov > 0) {
+        c = Camera::perspective_fov(DW, DH, opt.fallback_hfov, pose);
+    } else {
+        c.projection = Camera::Projection::Orthographic;
+        c.width = DW, c.height = DH;
+        c.fx = c.fy = double(DW) / opt.fallback_ortho_width;
+        c.cx = 0.5 * DW, c.cy = 0.5 * DH;
+        c.world_to_camera = pose;
+    }
+    return c;
+}
+
+// The camera from the caller (ReadOptions::camera, --camera-matrix) or the file's
+// worldToCamera + worldToNDC.
+Status FrameMapper::camera_given_or_in_file()
+{
+    const io::RoleMatch& nm = map[Role::Normal];
+    for (size_t p = 0; p < img_.parts.size() && pose_part < 0; ++p)
+        if (matrix_attribute(img_.parts[p], "worldToCamera", w2c))
             pose_part = int(p);
     if (opt.use_camera) {
         cam = opt.camera;
@@ -861,10 +826,11 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     }
     if (!have_cam) {
         int found_in = -1;
-        for (size_t pi = 0; pi < specs.size() && found_in < 0; ++pi) {
+        for (size_t pi = 0; pi < img_.parts.size() && found_in < 0; ++pi) {
             // The normal's part first (its header describes that render), then the others.
             const size_t p = pi == 0 ? size_t(nm.part) : (pi <= size_t(nm.part) ? pi - 1 : pi);
-            if (matrix_attribute(specs[p], "worldToCamera", w2c) && matrix_attribute(specs[p], "worldToNDC", w2n))
+            if (matrix_attribute(img_.parts[p], "worldToCamera", w2c) &&
+                matrix_attribute(img_.parts[p], "worldToNDC", w2n))
                 found_in = int(p);
         }
         if (found_in >= 0) {
@@ -877,126 +843,142 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                          (parts.size() > 1 ? ", part " + parts[size_t(found_in)].label() : std::string()) + ")";
             have_cam = pose_known = true;
         } else if (pose_part >= 0) {
-            matrix_attribute(specs[size_t(pose_part)], "worldToCamera", w2c);
+            matrix_attribute(img_.parts[size_t(pose_part)], "worldToCamera", w2c);
             rep.notes.push_back(std::string("the header has worldToCamera but no worldToNDC: intrinsics unknown") +
                                 (caller_intrinsics ? "; used as the pose with " + caller_desc
                                                    : world_pos ? "; the camera is fitted instead" : ""));
         }
     }
-    if (!have_cam && world_pos) {
-        // Pinhole and orthographic fits; the better one that is good enough wins.
-        io::FitReport fr, orr;
-        std::vector<io::Correspondence> samples = subsample(4000);
-        Camera pin, ort;
-        Status ps = io::fit_pinhole(pin, samples, DW, DH, fr);
-        Status os = io::fit_orthographic(ort, samples, DW, DH, orr);
-        double pmean = -1, pmax = -1, omean = -1, omax = -1;
-        if (ps)
-            full_error(pin, pmean, pmax);
-        if (os)
-            full_error(ort, omean, omax);
-        const bool pin_ok = ps && pmean >= 0 && pmean <= opt.max_fit_error_px;
-        const bool ort_ok = os && omean >= 0 && omean <= opt.max_fit_error_px;
-        const bool use_ortho = ort_ok && (!pin_ok || omean < 0.5 * pmean);
-        for (const auto& n : (use_ortho ? orr : fr).notes)
-            rep.notes.push_back("camera fit: " + n);
-        if (pin_ok || ort_ok) {
-            cam = use_ortho ? ort : pin;
-            const double mean = use_ortho ? omean : pmean, mx = use_ortho ? omax : pmax;
-            cam.source = "fit: " + (use_ortho ? orr.model : fr.model) + " from the world position AOV (" +
-                         std::to_string(samples.size()) + " of " + std::to_string(nfg) + " foreground pixels; mean " +
-                         fmt("%.4g", mean) + " px, max " + fmt("%.4g", mx) + " px)";
-            if (use_ortho)
-                rep.notes.push_back("orthographic camera: its distance along the view axis is not in the data; the "
-                                    "camera plane is placed in front of the nearest surface");
-            have_cam = pose_known = true;
-        } else if (caller_intrinsics) {
-            // The intrinsics come from the caller; only the pose is fitted.
-            Camera c = caller_camera(mat4_identity());
-            io::FitReport pr;
-            Status s = opt.fallback_hfov > 0 ? io::fit_pose(c, samples, pr)
-                                             : io::fit_orthographic(c, samples, DW, DH, pr, c.fx);
-            double m = -1, mx = -1;
-            if (s)
-                full_error(c, m, mx);
-            if (!s || m < 0 || m > opt.max_fit_error_px)
-                return Status::Error(path + ": no camera: the fitted pose for " + caller_desc +
-                                     (s ? " reprojects the position AOV with a mean error of " + fmt("%.3g", m) +
-                                              " px (limit " + fmt("%g", opt.max_fit_error_px) + ")"
-                                        : ": " + s.message()) +
-                                     "; give --camera-matrix");
-            cam = c;
-            cam.source = "fallback " + caller_desc + ", pose fitted (mean " + fmt("%.4g", m) + " px, max " +
-                         fmt("%.4g", mx) + " px)";
-            have_cam = pose_known = true;
-        } else {
-            std::string why;
-            if (!ps && !os)
-                why = ps.message();
-            else
-                why = "the best pinhole fit reprojects the position AOV with a mean error of " +
-                      (ps ? fmt("%.3g", pmean) : std::string("(failed)")) + " px, max " +
-                      (ps ? fmt("%.3g", pmax) : std::string("-")) + " px, the best orthographic fit " +
-                      (os ? fmt("%.3g", omean) : std::string("(failed)")) + " px (limit " +
-                      fmt("%g", opt.max_fit_error_px) + " px)";
-            return Status::Error(path + ": no camera: the file has no worldToCamera/worldToNDC attributes and " + why +
-                                 "; give the camera with --fov DEG or --camera-matrix");
-        }
+    return Status::OK();
+}
+
+// Pinhole and orthographic fits to world positions; the better one that is good enough
+// wins. Else, with the caller's intrinsics, only the pose is fitted.
+Status FrameMapper::fit_world_camera()
+{
+    // Pinhole and orthographic fits; the better one that is good enough wins.
+    io::FitReport fr, orr;
+    std::vector<io::Correspondence> samples = subsample(4000);
+    Camera pin, ort;
+    Status ps = io::fit_pinhole(pin, samples, DW, DH, fr);
+    Status os = io::fit_orthographic(ort, samples, DW, DH, orr);
+    double pmean = -1, pmax = -1, omean = -1, omax = -1;
+    if (ps)
+        full_error(pin, pmean, pmax);
+    if (os)
+        full_error(ort, omean, omax);
+    const bool pin_ok = ps && pmean >= 0 && pmean <= opt.max_fit_error_px;
+    const bool ort_ok = os && omean >= 0 && omean <= opt.max_fit_error_px;
+    const bool use_ortho = ort_ok && (!pin_ok || omean < 0.5 * pmean);
+    for (const auto& n : (use_ortho ? orr : fr).notes)
+        rep.notes.push_back("camera fit: " + n);
+    if (pin_ok || ort_ok) {
+        cam = use_ortho ? ort : pin;
+        const double mean = use_ortho ? omean : pmean, mx = use_ortho ? omax : pmax;
+        cam.source = "fit: " + (use_ortho ? orr.model : fr.model) + " from the world position AOV (" +
+                     std::to_string(samples.size()) + " of " + std::to_string(nfg) + " foreground pixels; mean " +
+                     fmt("%.4g", mean) + " px, max " + fmt("%.4g", mx) + " px)";
+        if (use_ortho)
+            rep.notes.push_back("orthographic camera: its distance along the view axis is not in the data; the "
+                                "camera plane is placed in front of the nearest surface");
+        have_cam = pose_known = true;
+    } else if (caller_intrinsics) {
+        // The intrinsics come from the caller; only the pose is fitted.
+        Camera c = caller_camera(mat4_identity());
+        io::FitReport pr;
+        Status s = opt.fallback_hfov > 0 ? io::fit_pose(c, samples, pr)
+                                         : io::fit_orthographic(c, samples, DW, DH, pr, c.fx);
+        double m = -1, mx = -1;
+        if (s)
+            full_error(c, m, mx);
+        if (!s || m < 0 || m > opt.max_fit_error_px)
+            return Status::Error(path + ": no camera: the fitted pose for " + caller_desc +
+                                 (s ? " reprojects the position AOV with a mean error of " + fmt("%.3g", m) +
+                                          " px (limit " + fmt("%g", opt.max_fit_error_px) + ")"
+                                    : ": " + s.message()) +
+                                 "; give --camera-matrix");
+        cam = c;
+        cam.source = "fallback " + caller_desc + ", pose fitted (mean " + fmt("%.4g", m) + " px, max " +
+                     fmt("%.4g", mx) + " px)";
+        have_cam = pose_known = true;
+    } else {
+        std::string why;
+        if (!ps && !os)
+            why = ps.message();
+        else
+            why = "the best pinhole fit reprojects the position AOV with a mean error of " +
+                  (ps ? fmt("%.3g", pmean) : std::string("(failed)")) + " px, max " +
+                  (ps ? fmt("%.3g", pmax) : std::string("-")) + " px, the best orthographic fit " +
+                  (os ? fmt("%.3g", omean) : std::string("(failed)")) + " px (limit " +
+                  fmt("%g", opt.max_fit_error_px) + " px)";
+        return Status::Error(path + ": no camera: the file has no worldToCamera/worldToNDC attributes and " + why +
+                             "; give the camera with --fov DEG or --camera-matrix");
     }
-    if (!have_cam && camera_pos && !caller_intrinsics) {
-        // Camera-space positions: the intrinsics by linear least squares, per axis:
-        // perspective u = cx + fx·x/(−z), orthographic u = cx + fx·x. The better one wins.
-        struct Acc {
-            double saa = 0, sa = 0, n = 0, sau = 0, su = 0, suu = 0;
-            void add(double a, double u) { saa += a * a, sa += a, n += 1, sau += a * u, su += u, suu += u * u; }
-            bool solve(double& f, double& c, double& sse) const
-            {
-                const double det = saa * n - sa * sa;
-                if (!(std::fabs(det) > 1e-300))
-                    return false;
-                f = (sau * n - sa * su) / det;
-                c = (saa * su - sa * sau) / det;
-                sse = suu - 2 * f * sau - 2 * c * su + f * f * saa + 2 * f * c * sa + c * c * n;
-                return std::isfinite(f) && std::isfinite(c);
-            }
-        };
-        Acc px, py, ox_, oy_;
-        const auto& P = *Praw;
-        for (size_t i = 0; i < npix; ++i) {
-            if (!is_fg(i))
-                continue;
-            const float* p = &P[3 * i];
-            const double u = ox + int(i % size_t(W)) + 0.5, v = oy + int(i / size_t(W)) + 0.5;
-            if (p[2] < 0) {
-                px.add(p[0] / -double(p[2]), u);
-                py.add(-p[1] / -double(p[2]), v);
-            }
-            ox_.add(p[0], u);
-            oy_.add(-double(p[1]), v);
+    return Status::OK();
+}
+
+// Camera-space positions: the intrinsics by linear least squares, per axis:
+// perspective u = cx + fx·x/(−z), orthographic u = cx + fx·x. The better one wins.
+void FrameMapper::fit_camera_space_intrinsics()
+{
+    // Camera-space positions: the intrinsics by linear least squares, per axis:
+    // perspective u = cx + fx·x/(−z), orthographic u = cx + fx·x. The better one wins.
+    struct Acc {
+        double saa = 0, sa = 0, n = 0, sau = 0, su = 0, suu = 0;
+        void add(double a, double u) { saa += a * a, sa += a, n += 1, sau += a * u, su += u, suu += u * u; }
+        bool solve(double& f, double& c, double& sse) const
+        {
+            const double det = saa * n - sa * sa;
+            if (!(std::fabs(det) > 1e-300))
+                return false;
+            f = (sau * n - sa * su) / det;
+            c = (saa * su - sa * sau) / det;
+            sse = suu - 2 * f * sau - 2 * c * su + f * f * saa + 2 * f * c * sa + c * c * n;
+            return std::isfinite(f) && std::isfinite(c);
         }
-        Camera persp, ortho;
-        persp.width = ortho.width = DW, persp.height = ortho.height = DH;
-        ortho.projection = Camera::Projection::Orthographic;
-        double e1 = 0, e2 = 0, e3 = 0, e4 = 0;
-        const bool pok = px.n >= 12 && px.solve(persp.fx, persp.cx, e1) && py.solve(persp.fy, persp.cy, e2) &&
-                         persp.validate() && px.n >= 0.9 * double(nfg);
-        const bool ook = ox_.n >= 12 && ox_.solve(ortho.fx, ortho.cx, e3) && oy_.solve(ortho.fy, ortho.cy, e4) &&
-                         ortho.validate();
-        if (pok || ook) {
-            // A near tie (a fronto-parallel plane fits both) goes to the pinhole.
-            const double tie = 1e-8 * (px.n + 1);
-            const bool use_o = ook && (!pok || e3 + e4 + tie < 0.5 * (e1 + e2));
-            cam = use_o ? ortho : persp;
-            cam.source = std::string("fit: ") + (use_o ? "orthographic" : "pinhole") +
-                         " intrinsics from the camera-space position AOV";
-            if (pose_part >= 0) {
-                cam.world_to_camera = pose_from_exr(w2c);
-                cam.source += ", pose from worldToCamera";
-                pose_known = true;
-            }
-            have_cam = true;
+    };
+    Acc px, py, ox_, oy_;
+    const auto& P = *Praw;
+    for (size_t i = 0; i < npix; ++i) {
+        if (!is_fg(i))
+            continue;
+        const float* p = &P[3 * i];
+        const double u = ox + int(i % size_t(W)) + 0.5, v = oy + int(i / size_t(W)) + 0.5;
+        if (p[2] < 0) {
+            px.add(p[0] / -double(p[2]), u);
+            py.add(-p[1] / -double(p[2]), v);
         }
+        ox_.add(p[0], u);
+        oy_.add(-double(p[1]), v);
     }
+    Camera persp, ortho;
+    persp.width = ortho.width = DW, persp.height = ortho.height = DH;
+    ortho.projection = Camera::Projection::Orthographic;
+    double e1 = 0, e2 = 0, e3 = 0, e4 = 0;
+    const bool pok = px.n >= 12 && px.solve(persp.fx, persp.cx, e1) && py.solve(persp.fy, persp.cy, e2) &&
+                     persp.validate() && px.n >= 0.9 * double(nfg);
+    const bool ook = ox_.n >= 12 && ox_.solve(ortho.fx, ortho.cx, e3) && oy_.solve(ortho.fy, ortho.cy, e4) &&
+                     ortho.validate();
+    if (pok || ook) {
+        // A near tie (a fronto-parallel plane fits both) goes to the pinhole.
+        const double tie = 1e-8 * (px.n + 1);
+        const bool use_o = ook && (!pok || e3 + e4 + tie < 0.5 * (e1 + e2));
+        cam = use_o ? ortho : persp;
+        cam.source = std::string("fit: ") + (use_o ? "orthographic" : "pinhole") +
+                     " intrinsics from the camera-space position AOV";
+        if (pose_part >= 0) {
+            cam.world_to_camera = pose_from_exr(w2c);
+            cam.source += ", pose from worldToCamera";
+            pose_known = true;
+        }
+        have_cam = true;
+    }
+}
+
+// The caller's fallback intrinsics, then what a camera must have.
+Status FrameMapper::settle_camera()
+{
+    const io::RoleMatch& nm = map[Role::Normal];
     if (!have_cam && caller_intrinsics) {
         Mat4d pose = mat4_identity();
         if (pose_part >= 0)
@@ -1021,20 +1003,24 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
                             "orientation of an environment map depends on it)");
     rep.camera_source = cam.source;
 
-    // ---- to camera space -------------------------------------------------------------------
-    // The reprojection error (reported below) needs the positions as the file has them, so
-    // it is measured first; then they become the frame's camera-space positions in place,
-    // without a second window-sized buffer.
-    double reproj_mean = -1, reproj_max = -1;
-    const bool reproj = pm.found && nfg > 0;
+    return Status::OK();
+}
+
+// The reprojection error (reported below) needs the positions as the file has them, so
+// it is measured first (by complete()'s caller); then they become the frame's
+// camera-space positions in place, without a second window-sized buffer.
+void FrameMapper::to_camera_space()
+{
+    io::RoleMatch& pm = map[Role::Position];
+    const io::RoleMatch& dm = map[Role::Depth];
+    reproj = map[Role::Position].found && nfg > 0;
     if (reproj)
         full_error(cam, reproj_mean, reproj_max);
-    Frame f;
     f.width = W, f.height = H;
     f.origin_x = ox, f.origin_y = oy;
     f.camera = cam;
     f.normal.resize(3 * npix);
-    const bool ortho = cam.projection == Camera::Projection::Orthographic;
+    ortho = cam.projection == Camera::Projection::Orthographic;
     if (pm.found) {
         std::vector<float>& P = raw.data[int(Role::Position)];
         if (world_pos) {
@@ -1064,189 +1050,199 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
             }
         });
     }
-    auto normals_to_camera = [&](Space space) {
-        for_blocks(npix, [&](size_t b, size_t e) {
-            for (size_t i = b; i < e; ++i) {
-                const float* c = &Nraw[3 * i];
-                float* n = &f.normal[3 * i];
-                if (space == Space::World) {
-                    // A zero normal (background: half the pixels of many renders) stays zero;
-                    // it is not worth a transform.
-                    if (!(c[0] != 0 || c[1] != 0 || c[2] != 0)) {
-                        n[0] = n[1] = n[2] = 0;
-                        continue;
-                    }
-                    const double w[3] = {c[0], c[1], c[2]};
-                    cam.world_to_camera_dir(w, n);
-                } else {
-                    n[0] = c[0], n[1] = c[1], n[2] = space == Space::CameraLH ? -c[2] : c[2];
+}
+
+void FrameMapper::normals_to_camera(Space space)
+{
+    const std::vector<float>& Nraw = raw.data[int(Role::Normal)];
+    for_blocks(npix, [&](size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) {
+            const float* c = &Nraw[3 * i];
+            float* n = &f.normal[3 * i];
+            if (space == Space::World) {
+                // A zero normal (background: half the pixels of many renders) stays zero;
+                // it is not worth a transform.
+                if (!(c[0] != 0 || c[1] != 0 || c[2] != 0)) {
+                    n[0] = n[1] = n[2] = 0;
+                    continue;
                 }
+                const double w[3] = {c[0], c[1], c[2]};
+                cam.world_to_camera_dir(w, n);
+            } else {
+                n[0] = c[0], n[1] = c[1], n[2] = space == Space::CameraLH ? -c[2] : c[2];
+            }
+        }
+    });
+}
+
+// Data check: do the normals agree with the surface the positions describe? Geometric
+// normals from neighbouring positions (continuous surfaces only), against the AOV under
+// each reading of its space. A wrong space (a renderer's camera-space normals read as
+// world space) shows as a lower agreement on nearly every pixel — even when the camera is
+// turned only a little from the world axes, where the mean alone hardly moves.
+//
+// Streamed, not stored (a vector of every pixel's geometric normal would cost more than
+// the positions): rows are done on every core a band at a time, each kept pixel's
+// cosines under the declared space and the alternatives held for its band only, then
+// summed in pixel order, so that the means have the bits of one pass. One function of
+// ~150 lines: the band loop's per-pixel geometry and the sums are one pass.
+void FrameMapper::check_normals()
+{
+    io::RoleMatch& nm = map[Role::Normal];
+    const std::vector<float>& Nraw = raw.data[int(Role::Normal)];
+    Space alts[3];
+    int nalt = 0;
+    for (Space sp : {Space::World, Space::Camera, Space::CameraLH})
+        if (!(sp == nm.space || (sp == Space::World && !pose_known)))
+            alts[nalt++] = sp;
+    // The cosine between the geometric normal g and the AOV's normal at pixel i read in
+    // `space` (-1 for a zero-length normal).
+    auto cosine = [&](Space space, const double g[3], size_t i) {
+        const float* raw_n = &Nraw[3 * i];
+        double n[3];
+        if (space == Space::World) {
+            float t[3];
+            const double w[3] = {raw_n[0], raw_n[1], raw_n[2]};
+            cam.world_to_camera_dir(w, t);
+            n[0] = t[0], n[1] = t[1], n[2] = t[2];
+        } else {
+            n[0] = raw_n[0], n[1] = raw_n[1], n[2] = space == Space::CameraLH ? -raw_n[2] : raw_n[2];
+        }
+        const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        return nl > 0 ? (g[0] * n[0] + g[1] * n[1] + g[2] * n[2]) / nl : -1.0;
+    };
+    struct Cos {
+        double c[4];  // declared space, then alts[0 .. nalt)
+    };
+    size_t count = 0;  // pixels with a geometric normal
+    double sum_declared = 0, sum_alt[3] = {0, 0, 0};
+    size_t wins[3] = {0, 0, 0};
+    const int band = 64;
+    std::vector<std::vector<Cos>> rows(size_t(std::min(band, std::max(0, H - 1))));
+    for (int y0 = 0; y0 + 1 < H; y0 += band) {
+        const int y1 = std::min(H - 1, y0 + band);
+        parallel_for_tiles(1, y1 - y0, 1, tl_read_threads, [&](const Tile& t) {
+            const int y = y0 + t.y0;
+            std::vector<Cos>& kept = rows[size_t(t.y0)];
+            kept.clear();
+            for (int x = 0; x + 1 < W; ++x) {
+                const size_t i = size_t(y) * size_t(W) + size_t(x), r = i + 1, d = i + size_t(W);
+                if (!valid[i] || !valid[r] || !valid[d] || !has_normal(i))
+                    continue;
+                const float *p = &f.position[3 * i], *pr = &f.position[3 * r], *pd = &f.position[3 * d];
+                const double dz = std::fabs(double(p[2]));
+                if (!(dz > 0) || std::fabs(pr[2] - p[2]) > 0.05 * dz || std::fabs(pd[2] - p[2]) > 0.05 * dz)
+                    continue;
+                const double a[3] = {pd[0] - p[0], pd[1] - p[1], pd[2] - p[2]};
+                const double b[3] = {pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]};
+                double g[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+                const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+                if (!(gl > 0) || !std::isfinite(gl))
+                    continue;
+                // The geometric normal is turned to face the camera; the AOV's is not: turning
+                // it too would make a z-flipped reading of a frontal surface look right.
+                const double view[3] = {ortho ? 0.0 : -p[0], ortho ? 0.0 : -p[1], ortho ? 1.0 : -double(p[2])};
+                const double gs = (g[0] * view[0] + g[1] * view[1] + g[2] * view[2]) < 0 ? -1 : 1;
+                for (double& v : g)
+                    v *= gs / gl;
+                Cos c;
+                {
+                    // The declared reading is f.normal already (the same floats: a normal
+                    // with a zero raw value never gets here).
+                    const float* fn = &f.normal[3 * i];
+                    const double n[3] = {fn[0], fn[1], fn[2]};
+                    const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                    c.c[0] = nl > 0 ? (g[0] * n[0] + g[1] * n[1] + g[2] * n[2]) / nl : -1.0;
+                }
+                for (int k = 0; k < nalt; ++k)
+                    c.c[k + 1] = cosine(alts[k], g, i);
+                kept.push_back(c);
             }
         });
-    };
-    normals_to_camera(nm.space);
-
-    // ---- data check: do the normals agree with the surface the positions describe? --------
-    {
-        // Geometric normals from neighbouring positions (continuous surfaces only), against
-        // the AOV under each reading of its space. A wrong space (a renderer's camera-space
-        // normals read as world space) shows as a lower agreement on nearly every pixel —
-        // even when the camera is turned only a little from the world axes, where the mean
-        // alone hardly moves.
-        //
-        // Streamed, not stored (a vector of every pixel's geometric normal would cost more
-        // than the positions): rows are done on every core a band at a time, each kept
-        // pixel's cosines under the declared space and the alternatives held for its band
-        // only, then summed in pixel order, so that the means have the bits of one pass.
-        Space alts[3];
-        int nalt = 0;
-        for (Space sp : {Space::World, Space::Camera, Space::CameraLH})
-            if (!(sp == nm.space || (sp == Space::World && !pose_known)))
-                alts[nalt++] = sp;
-        // The cosine between the geometric normal g and the AOV's normal at pixel i read in
-        // `space` (-1 for a zero-length normal).
-        auto cosine = [&](Space space, const double g[3], size_t i) {
-            const float* raw_n = &Nraw[3 * i];
-            double n[3];
-            if (space == Space::World) {
-                float t[3];
-                const double w[3] = {raw_n[0], raw_n[1], raw_n[2]};
-                cam.world_to_camera_dir(w, t);
-                n[0] = t[0], n[1] = t[1], n[2] = t[2];
-            } else {
-                n[0] = raw_n[0], n[1] = raw_n[1], n[2] = space == Space::CameraLH ? -raw_n[2] : raw_n[2];
+        for (int y = y0; y < y1; ++y)
+            for (const Cos& c : rows[size_t(y - y0)]) {
+                ++count;
+                sum_declared += c.c[0];
+                for (int k = 0; k < nalt; ++k) {
+                    sum_alt[k] += c.c[k + 1];
+                    wins[k] += c.c[k + 1] > c.c[0] + 1e-6 ? 1 : 0;
+                }
             }
-            const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            return nl > 0 ? (g[0] * n[0] + g[1] * n[1] + g[2] * n[2]) / nl : -1.0;
-        };
-        struct Cos {
-            double c[4];  // declared space, then alts[0 .. nalt)
-        };
-        size_t count = 0;  // pixels with a geometric normal
-        double sum_declared = 0, sum_alt[3] = {0, 0, 0};
-        size_t wins[3] = {0, 0, 0};
-        const int band = 64;
-        std::vector<std::vector<Cos>> rows(size_t(std::min(band, std::max(0, H - 1))));
-        for (int y0 = 0; y0 + 1 < H; y0 += band) {
-            const int y1 = std::min(H - 1, y0 + band);
-            parallel_for_tiles(1, y1 - y0, 1, tl_read_threads, [&](const Tile& t) {
-                const int y = y0 + t.y0;
-                std::vector<Cos>& kept = rows[size_t(t.y0)];
-                kept.clear();
-                for (int x = 0; x + 1 < W; ++x) {
-                    const size_t i = size_t(y) * size_t(W) + size_t(x), r = i + 1, d = i + size_t(W);
-                    if (!valid[i] || !valid[r] || !valid[d] || !has_normal(i))
-                        continue;
-                    const float *p = &f.position[3 * i], *pr = &f.position[3 * r], *pd = &f.position[3 * d];
-                    const double dz = std::fabs(double(p[2]));
-                    if (!(dz > 0) || std::fabs(pr[2] - p[2]) > 0.05 * dz || std::fabs(pd[2] - p[2]) > 0.05 * dz)
-                        continue;
-                    const double a[3] = {pd[0] - p[0], pd[1] - p[1], pd[2] - p[2]};
-                    const double b[3] = {pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]};
-                    double g[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-                    const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-                    if (!(gl > 0) || !std::isfinite(gl))
-                        continue;
-                    // The geometric normal is turned to face the camera; the AOV's is not: turning
-                    // it too would make a z-flipped reading of a frontal surface look right.
-                    const double view[3] = {ortho ? 0.0 : -p[0], ortho ? 0.0 : -p[1], ortho ? 1.0 : -double(p[2])};
-                    const double gs = (g[0] * view[0] + g[1] * view[1] + g[2] * view[2]) < 0 ? -1 : 1;
-                    for (double& v : g)
-                        v *= gs / gl;
-                    Cos c;
-                    {
-                        // The declared reading is f.normal already (the same floats: a normal
-                        // with a zero raw value never gets here).
-                        const float* fn = &f.normal[3 * i];
-                        const double n[3] = {fn[0], fn[1], fn[2]};
-                        const double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                        c.c[0] = nl > 0 ? (g[0] * n[0] + g[1] * n[1] + g[2] * n[2]) / nl : -1.0;
-                    }
-                    for (int k = 0; k < nalt; ++k)
-                        c.c[k + 1] = cosine(alts[k], g, i);
-                    kept.push_back(c);
-                }
-            });
-            for (int y = y0; y < y1; ++y)
-                for (const Cos& c : rows[size_t(y - y0)]) {
-                    ++count;
-                    sum_declared += c.c[0];
-                    for (int k = 0; k < nalt; ++k) {
-                        sum_alt[k] += c.c[k + 1];
-                        wins[k] += c.c[k + 1] > c.c[0] + 1e-6 ? 1 : 0;
-                    }
-                }
+    }
+    std::vector<std::vector<Cos>>().swap(rows);
+    if (count >= 32) {
+        const double dmean = sum_declared / double(count);
+        std::string line = "normal check: " + nm.channel_names[0] + " agrees with the surface the positions "
+                           "describe (mean cos " + fmt("%.3f", dmean) + " over " + std::to_string(count) +
+                           " px)";
+        Space best = nm.space;
+        double best_mean = dmean, best_wins = 0;
+        for (int k = 0; k < nalt; ++k) {
+            const double m = sum_alt[k] / double(count), w = double(wins[k]) / double(count);
+            if (m > best_mean + 0.02 && w >= 0.8 && m >= 0.9)
+                best = alts[k], best_mean = m, best_wins = w;
         }
-        std::vector<std::vector<Cos>>().swap(rows);
-        if (count >= 32) {
-            const double dmean = sum_declared / double(count);
-            std::string line = "normal check: " + nm.channel_names[0] + " agrees with the surface the positions "
-                               "describe (mean cos " + fmt("%.3f", dmean) + " over " + std::to_string(count) +
-                               " px)";
-            Space best = nm.space;
-            double best_mean = dmean, best_wins = 0;
-            for (int k = 0; k < nalt; ++k) {
-                const double m = sum_alt[k] / double(count), w = double(wins[k]) / double(count);
-                if (m > best_mean + 0.02 && w >= 0.8 && m >= 0.9)
-                    best = alts[k], best_mean = m, best_wins = w;
-            }
-            if (best != nm.space) {
-                const std::string alt = "mean cos " + fmt("%.3f", best_mean) + " read as " + io::space_keyword(best) +
-                                        " space, closer on " + fmt("%.0f%%", 100 * best_wins) + " of the pixels";
-                if (nm.space_explicit) {
-                    rep.notes.push_back("warning: " + line + " in " + io::space_keyword(nm.space) + " space, but " +
-                                        alt + " — kept as given with --aov");
-                } else {
-                    rep.notes.push_back("warning: " + line + " in " + io::space_keyword(nm.space) +
-                                        " space as the preset says, but " + alt + ": read as " +
-                                        io::space_keyword(best) + " (say --aov normal=:" + io::space_keyword(nm.space) +
-                                        " to insist)");
-                    nm.space = best;
-                    normals_to_camera(best);
-                    fill_roles();
-                }
-            } else if (dmean < 0.7) {
-                rep.notes.push_back("warning: " + line + ": normals and positions disagree");
+        if (best != nm.space) {
+            const std::string alt = "mean cos " + fmt("%.3f", best_mean) + " read as " + io::space_keyword(best) +
+                                    " space, closer on " + fmt("%.0f%%", 100 * best_wins) + " of the pixels";
+            if (nm.space_explicit) {
+                rep.notes.push_back("warning: " + line + " in " + io::space_keyword(nm.space) + " space, but " +
+                                    alt + " — kept as given with --aov");
             } else {
-                rep.notes.push_back(line);
+                rep.notes.push_back("warning: " + line + " in " + io::space_keyword(nm.space) +
+                                    " space as the preset says, but " + alt + ": read as " +
+                                    io::space_keyword(best) + " (say --aov normal=:" + io::space_keyword(nm.space) +
+                                    " to insist)");
+                nm.space = best;
+                normals_to_camera(best);
+                fill_roles();
             }
+        } else if (dmean < 0.7) {
+            rep.notes.push_back("warning: " + line + ": normals and positions disagree");
+        } else {
+            rep.notes.push_back(line);
         }
     }
+}
 
-    // ---- data check: which depth kind does the depth channel hold? -------------------------
-    if (dm.found && depth_usable && pm.found) {
-        const auto& Z = raw.data[int(Role::Depth)];
-        // Maxima per block, then of the blocks: a maximum does not depend on the order (a NaN
-        // never becomes one: std::max keeps the running value against it).
-        io::DepthFit fit;
-        for (const io::DepthFit& b : block_results<io::DepthFit>(npix, kBlock, [&](size_t b0, size_t b1, io::DepthFit& r) {
-                 for (size_t i = b0; i < b1; ++i)
-                     if (valid[i] && is_fg(i))
-                         r.add(Z[i], &f.position[3 * i], ortho);
-             }))
-            fit.merge(b);
-        const double err_planar = fit.planar, err_ray = fit.ray;
-        if (fit.decisive()) {
-            const std::string ch = dm.channel_names[0];
-            const bool planar_fits = fit.planar_fits(), ray_fits = fit.ray_fits();
-            const bool declared_ray = dm.space == Space::Ray;
-            const char* declared = declared_ray ? "ray distance" : "planar depth";
-            if ((declared_ray ? ray_fits : planar_fits))
-                rep.notes.push_back("depth check: " + ch + " matches the positions' " + declared + " (max rel. " +
-                                    fmt("%.2g", declared_ray ? err_ray : err_planar) + ")");
-            else if (planar_fits || ray_fits)
-                rep.notes.push_back("warning: depth check: " + ch + " holds " +
-                                    (planar_fits ? "planar depth" : "ray distance") + ", not " + declared +
-                                    " as assumed (only its sky values are used: positions come from " +
-                                    pm.channel_names[0] + ")");
-            else
-                rep.notes.push_back("warning: depth check: " + ch + " matches neither the planar depth (max rel. " +
-                                    fmt("%.2g", err_planar) + ") nor the ray distance (" + fmt("%.2g", err_ray) +
-                                    ") of " + pm.channel_names[0]);
-        }
+// Data check: which depth kind does the depth channel hold?
+void FrameMapper::check_depth_kind()
+{
+    const io::RoleMatch& dm = map[Role::Depth];
+    const io::RoleMatch& pm = map[Role::Position];
+    const auto& Z = raw.data[int(Role::Depth)];
+    // Maxima per block, then of the blocks: a maximum does not depend on the order (a NaN
+    // never becomes one: std::max keeps the running value against it).
+    io::DepthFit fit;
+    for (const io::DepthFit& b : block_results<io::DepthFit>(npix, kBlock, [&](size_t b0, size_t b1, io::DepthFit& r) {
+             for (size_t i = b0; i < b1; ++i)
+                 if (valid[i] && is_fg(i))
+                     r.add(Z[i], &f.position[3 * i], ortho);
+         }))
+        fit.merge(b);
+    const double err_planar = fit.planar, err_ray = fit.ray;
+    if (fit.decisive()) {
+        const std::string ch = dm.channel_names[0];
+        const bool planar_fits = fit.planar_fits(), ray_fits = fit.ray_fits();
+        const bool declared_ray = dm.space == Space::Ray;
+        const char* declared = declared_ray ? "ray distance" : "planar depth";
+        if ((declared_ray ? ray_fits : planar_fits))
+            rep.notes.push_back("depth check: " + ch + " matches the positions' " + declared + " (max rel. " +
+                                fmt("%.2g", declared_ray ? err_ray : err_planar) + ")");
+        else if (planar_fits || ray_fits)
+            rep.notes.push_back("warning: depth check: " + ch + " holds " +
+                                (planar_fits ? "planar depth" : "ray distance") + ", not " + declared +
+                                " as assumed (only its sky values are used: positions come from " +
+                                pm.channel_names[0] + ")");
+        else
+            rep.notes.push_back("warning: depth check: " + ch + " matches neither the planar depth (max rel. " +
+                                fmt("%.2g", err_planar) + ") nor the ray distance (" + fmt("%.2g", err_ray) +
+                                ") of " + pm.channel_names[0]);
     }
+}
 
-    // ---- reprojection of the position AOV through the camera --------------------------------
+Status FrameMapper::complete(Frame& out)
+{
     if (reproj) {
         rep.reprojection_error_mean = reproj_mean, rep.reprojection_error_max = reproj_max;
         if (rep.reprojection_error_mean > opt.max_fit_error_px || rep.reprojection_error_mean < 0)
@@ -1287,14 +1283,90 @@ Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, Ao
     return Status::OK();
 }
 
+Status FrameMapper::finish(Frame& out, AovImage* consume)
+{
+    if (Status s = gather(consume); !s)
+        return s;
+    rep.sky += std::string(rep.sky.empty() ? "" : "; ") + "seen: " + observed_sky(raw, map, npix);
+    mask_from_alpha();
+    decode_normals();
+    if (Status s = decode_depth(); !s)
+        return s;
+    find_foreground();
+    if (Status s = camera_given_or_in_file(); !s)
+        return s;
+    if (!have_cam && world_pos)
+        if (Status s = fit_world_camera(); !s)
+            return s;
+    if (!have_cam && camera_pos && !caller_intrinsics)
+        fit_camera_space_intrinsics();
+    if (Status s = settle_camera(); !s)
+        return s;
+    to_camera_space();
+    normals_to_camera(map[Role::Normal].space);
+    check_normals();
+    if (map[Role::Depth].found && depth_usable && map[Role::Position].found)
+        check_depth_kind();
+    return complete(out);
+}
+
+struct ThreadsScope {  // the read's threads, restored however the read ends
+    int saved = tl_read_threads;
+    explicit ThreadsScope(int n) { tl_read_threads = n; }
+    ~ThreadsScope() { tl_read_threads = saved; }
+};
+
+Status read_impl(Frame& out, const std::string& path, const ReadOptions& opt, AovReport& rep, int nthreads)
+{
+    ThreadsScope threads_scope(nthreads);
+    CallerCamera cc;
+    if (Status s = check_caller_camera(opt, cc); !s)
+        return s;
+    AovImage img;
+    exr::AovFile file;
+    if (Status s = file.open(img, path, opt); !s)
+        return s;
+    if (img.parts.empty())
+        return Status::Error(path + ": no readable image in the file");
+    FrameMapper m(img, opt, cc, rep);
+    if (Status s = m.prepare(); !s)
+        return s;
+    if (Status s = file.read(img, m.needed(), nthreads); !s)
+        return s;
+    return m.finish(out, &img);
+}
+
+Status map_impl(Frame& out, const AovImage& img, const ReadOptions& opt, AovReport& rep, int nthreads)
+{
+    ThreadsScope threads_scope(nthreads);
+    CallerCamera cc;
+    if (Status s = check_caller_camera(opt, cc); !s)
+        return s;
+    if (img.parts.empty())
+        return Status::Error(img.name + ": no image (no parts)");
+    FrameMapper m(img, opt, cc, rep);
+    if (Status s = m.prepare(); !s)
+        return s;
+    return m.finish(out, nullptr);
+}
+
 }  // namespace
 
-Status read_frame(Frame& frame, const std::string& path, const ReadOptions& options, AovReport* report)
+Status read_frame(Frame& dst, const std::string& path, const ReadOptions& options, AovReport* report, int nthreads)
 {
     // OIIO and the standard library may throw (bad_alloc on a huge but allowed window,
     // Imath exceptions inside plugins); nothing crosses the public boundary.
     AovReport rep;
-    Status s = detail::guarded(path, "reading", [&] { return read_impl(frame, path, options, rep); });
+    Status s = detail::guarded(path, "reading", [&] { return read_impl(dst, path, options, rep, nthreads); });
+    if (report)
+        *report = std::move(rep);
+    return s;
+}
+
+Status map_frame(Frame& dst, const AovImage& src, const ReadOptions& options, AovReport* report, int nthreads)
+{
+    AovReport rep;
+    Status s = detail::guarded(src.name, "mapping", [&] { return map_impl(dst, src, options, rep, nthreads); });
     if (report)
         *report = std::move(rep);
     return s;

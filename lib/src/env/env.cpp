@@ -151,7 +151,7 @@ Status Environment::from_pixels(int width, int height, std::vector<float> rgb, U
     return Status::OK();
 }
 
-Status Environment::load(const std::string& path, Up up, float rotate_degrees, Environment& out,
+Status Environment::load(Environment& out, const std::string& path, Up up, float rotate_degrees,
                          const ColorPipeline* color, const std::string& colorspace, const std::string& working_space)
 {
     try {

@@ -174,7 +174,7 @@ TEST(Environment, IrradianceTableSkipsOnlyZeros)
     std::vector<Environment> maps;
     maps.push_back(linear_map(1.0f, 0.5f));
     Environment real;
-    ASSERT_TRUE(Environment::load(SSDO_TEST_DATA_DIR "/spheres_env.exr", Environment::Up::Z, 0.0f, real));
+    ASSERT_TRUE(Environment::load(real, SSDO_TEST_DATA_DIR "/spheres_env.exr", Environment::Up::Z, 0.0f));
     maps.push_back(real);
     {
         const int W = 256, H = 128;

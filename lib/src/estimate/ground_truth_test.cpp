@@ -69,7 +69,7 @@ TEST(GroundTruth, CyclesFixture)
     Frame f;
     ASSERT_TRUE(read_frame(f, path));
     Environment env;
-    ASSERT_TRUE(Environment::load(ssdo_test::data_path("spheres_env.exr"), Environment::Up::Z, 0, env));
+    ASSERT_TRUE(Environment::load(env, ssdo_test::data_path("spheres_env.exr"), Environment::Up::Z, 0));
     Result r;
     ASSERT_TRUE(compute(r, f, env, Settings{}));
     // Cycles' own passes, read straight from the file.

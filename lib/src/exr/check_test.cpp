@@ -522,7 +522,7 @@ TEST_F(ExrCheck, FuzzRegressionsAreRefused)
         // The other readers of EXR files check first too: an environment map (--env) and
         // a separate file of further depth layers.
         ssdo::Environment env;
-        const ssdo::Status e = ssdo::Environment::load(path, ssdo::Environment::Up::Y, 0.0f, env);
+        const ssdo::Status e = ssdo::Environment::load(env, path, ssdo::Environment::Up::Y, 0.0f);
         EXPECT_EQ(e.message(), "environment map " + s.message());
         ssdo::Frame small = ssdo_test::analytic_frame(8, 6, 60, {ssdo_test::Plane{{0, 1, 0}, -2.0}});
         std::vector<ssdo::DepthLayer> layers;

@@ -695,8 +695,8 @@ int main(int argc, char** argv)
             std::cerr << "accuracy_sweep: " << st.message() << "\n";
             return 1;
         }
-        if (ssdo::Status st = ssdo::Environment::load(o.data_dir + "/spheres_env.exr", ssdo::Environment::Up::Z, 0,
-                                                      t.env);
+        if (ssdo::Status st = ssdo::Environment::load(t.env, o.data_dir + "/spheres_env.exr",
+                                                      ssdo::Environment::Up::Z, 0);
             !st) {
             std::cerr << "accuracy_sweep: " << st.message() << "\n";
             return 1;
@@ -740,7 +740,7 @@ int main(int argc, char** argv)
         if (o.env_map.empty())
             t.env = ssdo::Environment::constant(1, 1, 1);
         else if (ssdo::Status st = ssdo::Environment::load(
-                     o.env_map, o.env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y, 0, t.env);
+                     t.env, o.env_map, o.env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y, 0);
                  !st) {
             std::cerr << "accuracy_sweep: " << st.message() << "\n";
             return 1;
