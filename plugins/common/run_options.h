@@ -18,36 +18,23 @@
 
 namespace ssdo_plugin {
 
-/// Everything one run needs besides the frame: the settings plus what the CLI keeps
-/// beside them (environment, reader options, threads).
-struct RunOptions {
-    ssdo::Settings settings;
-    std::string env_file;                 ///< lat-long map; "" = constant env_color
-    float env_color[3] = {1, 1, 1};
-    std::string env_up = "y";
-    float env_rotate = 0;
-    ssdo::ReadOptions read;
-    int threads = 0;                      ///< 0 = all cores
+/// Everything one run needs besides the frame: the library's RunOptions (pipeline.h),
+/// the frame's further files and the threads.
+struct RunOptions : ssdo::RunOptions {
+    std::vector<std::string> views;        ///< --view
+    std::vector<std::string> layers_from;  ///< --layers-from
+    int threads = 0;                       ///< 0 = all cores
     bool threads_given = false;
     bool effects_given = false;
 
-    ssdo::Status make_environment(ssdo::Environment& env) const
+    /// The constant or loaded environment (for calls that do not run the pipeline).
+    ssdo::Status make_environment(ssdo::Environment& dst) const
     {
-        if (env_file.empty()) {
-            env = ssdo::Environment::constant(env_color[0], env_color[1], env_color[2]);
+        if (env.empty()) {
+            dst = ssdo::Environment::constant(env_color[0], env_color[1], env_color[2]);
             return ssdo::Status::OK();
         }
-        return ssdo::Environment::load(env, env_file,
-                                       env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y, env_rotate);
-    }
-    /// The same metadata the CLI records in its output.
-    std::vector<std::pair<std::string, std::string>> metadata(const ssdo::Frame& frame,
-                                                              const std::string& preset) const
-    {
-        return {{"ssdo/settings", settings.to_string()},
-                {"ssdo/camera", frame.camera.source},
-                {"ssdo/preset", preset},
-                {"ssdo/environment", env_file.empty() ? "constant" : env_file}};
+        return ssdo::Environment::load(dst, env, env_up, env_rotate);
     }
 };
 
@@ -59,7 +46,8 @@ inline const char* estimator_name(ssdo::Settings::Estimator e)
 }
 
 /// A setting's value, as a JSON document or Python keyword argument carries it.
-using Value = std::variant<bool, double, std::string, std::vector<double>, std::map<std::string, std::string>>;
+using Value = std::variant<bool, double, std::string, std::vector<double>, std::map<std::string, std::string>,
+                           std::vector<std::string>>;
 
 inline const char* value_kind(const Value& v)
 {
@@ -68,6 +56,7 @@ inline const char* value_kind(const Value& v)
     case 1: return "a number";
     case 2: return "a string";
     case 3: return "a list of numbers";
+    case 5: return "a list of strings";
     default: return "an object";
     }
 }
@@ -79,6 +68,9 @@ inline const std::vector<std::string>& setting_keys()
         "radius", "samples", "interleave", "line", "blur", "blur_radius", "bias", "range_check", "sender_area",
         "effects", "multibounce", "bent", "beauty_direct", "seed", "env", "env_color", "env_up", "env_rotate",
         "preset", "aov", "fallback_hfov", "threads",
+        // colour management, visibility and further files, as the CLI's options
+        "colorconfig", "working_space", "aov_colorspace", "output_colorspace", "env_colorspace", "peel", "mesh",
+        "peel_thickness", "view", "layers_from",
         // ssdo::Settings field names
         "line_steps", "blur_depth_tolerance", "sender_mode", "bent_normals", "beauty_include_direct", "estimator"};
     return k;
@@ -246,7 +238,45 @@ inline std::string apply_setting(RunOptions& o, const std::string& key, const Va
         return "";
     }
     if (key == "env")
-        return get_string(key, v, o.env_file);
+        return get_string(key, v, o.env);
+    if (key == "colorconfig")
+        return get_string(key, v, o.colorconfig);
+    if (key == "working_space")
+        return get_string(key, v, o.working_space);
+    if (key == "aov_colorspace")
+        return get_string(key, v, o.aov_colorspace);
+    if (key == "output_colorspace")
+        return get_string(key, v, o.output_colorspace);
+    if (key == "env_colorspace")
+        return get_string(key, v, o.env_colorspace);
+    if (key == "mesh")
+        return get_string(key, v, o.mesh);
+    if (key == "peel") {
+        std::string p;
+        if (auto e = get_string(key, v, p); !e.empty())
+            return e;
+        if (p != "off" && p != "layers" && p != "mesh" && p != "auto")
+            return "setting 'peel' takes off, layers, mesh or auto, got '" + p + "'";
+        o.peel = p;
+        return "";
+    }
+    if (key == "peel_thickness") {
+        if (auto e = get_float(key, v, o.peel_thickness); !e.empty())
+            return e;
+        return o.peel_thickness >= 0 ? "" : "setting 'peel_thickness' must be >= 0";
+    }
+    if (key == "view" || key == "layers_from") {
+        std::vector<std::string>& list = key == "view" ? o.views : o.layers_from;
+        if (const std::string* one = std::get_if<std::string>(&v)) {
+            list = {*one};
+            return "";
+        }
+        if (const auto* many = std::get_if<std::vector<std::string>>(&v)) {
+            list = *many;
+            return "";
+        }
+        return need(key, "a path or a list of paths", v);
+    }
     if (key == "env_color") {
         if (const double* d = std::get_if<double>(&v)) {
             o.env_color[0] = o.env_color[1] = o.env_color[2] = float(*d);
@@ -268,7 +298,7 @@ inline std::string apply_setting(RunOptions& o, const std::string& key, const Va
             return e;
         if (up != "y" && up != "z")
             return "setting 'env_up' takes \"y\" or \"z\", got '" + up + "'";
-        o.env_up = up;
+        o.env_up = up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y;
         return "";
     }
     if (key == "env_rotate")

@@ -11,10 +11,11 @@
 //    "layers": ["SSAO", "SSDO_beauty"],     // optional subset of the SSDO layers
 //    "pass_through": true}                  // optional: also the source's channels
 //
-// Paths are relative to the recipe's folder. Opening the recipe runs ssdo (read_frame →
-// compute) and presents one float image: the source's first-part channels (unless
+// Paths are relative to the recipe's folder. Opening the recipe runs ssdo (run_frame, the
+// CLI's pipeline: the same settings give the CLI's bits) and presents one float image: the source's first-part channels (unless
 // "pass_through": false) followed by the SSDO layers, named as the CLI names them, with
-// the source's data / display windows and metadata plus "ssdo/version", "ssdo/settings".
+// the source's data / display windows and metadata plus "ssdo/version" and the ssdo/* keys
+// the CLI writes.
 // Any host reading images through OIIO (oiiotool, iv, an ImageCache, a texture system)
 // then sees the SSDO result of the shot without a separate baking step.
 //
@@ -109,6 +110,16 @@ bool to_value(const std::string& key, const nlohmann::json& j, ssdo_plugin::Valu
         out = j.get<double>();
     } else if (j.is_string()) {
         out = j.get<std::string>();
+    } else if (j.is_array() && !j.empty() && j.front().is_string()) {
+        std::vector<std::string> v;
+        for (const auto& e : j) {
+            if (!e.is_string()) {
+                error = "setting '" + key + "' needs a list of strings";
+                return false;
+            }
+            v.push_back(e.get<std::string>());
+        }
+        out = v;
     } else if (j.is_array()) {
         std::vector<double> v;
         for (const auto& e : j) {
@@ -240,8 +251,13 @@ bool parse_recipe(const std::string& path, Recipe& r, std::string& error)
         error = "\"source\" names another recipe (" + r.source + "); it must name the AOV file itself";
         return false;
     }
-    if (!r.run.env_file.empty())
-        r.run.env_file = resolve(base, r.run.env_file);
+    // Paths in the settings are relative to the recipe's folder too.
+    for (std::string* p : {&r.run.env, &r.run.mesh, &r.run.colorconfig})
+        if (!p->empty())
+            *p = resolve(base, *p);
+    for (std::vector<std::string>* list : {&r.run.views, &r.run.layers_from})
+        for (std::string& p : *list)
+            p = resolve(base, p);
     if (ssdo::Status st = r.run.settings.validate(); !st) {
         error = st.message();
         return false;
@@ -352,31 +368,25 @@ private:
         if (!run.threads_given)
             OIIO::getattribute("threads", nthreads);  // follow the host (oiiotool --threads)
 
-        // ---- ssdo: read → compute ------------------------------------------------------
-        ssdo::Environment env;
-        if (ssdo::Status st = run.make_environment(env); !st) {
+        // ---- ssdo: the library's pipeline, as the CLI runs it, in memory -----------------
+        ssdo::Pipeline pipeline;
+        if (ssdo::Status st = ssdo::Pipeline::create(pipeline, run); !st) {
             error = st.message();
             return false;
         }
-        ssdo::Frame frame;
-        ssdo::AovReport report;
-        ssdo::ReadOptions read = run.read;  // only the AOVs the requested effects use (plan.h)
-        read.roles_wanted = ssdo::plan_read_roles(run.settings);
-        if (ssdo::Status st = ssdo::read_frame(frame, recipe.source, read, &report); !st) {
+        ssdo::FrameJob job;
+        job.input = recipe.source;
+        job.layers_from = run.layers_from;
+        job.views = run.views;
+        ssdo::FrameRun frame_run;
+        if (ssdo::Status st = ssdo::run_frame(frame_run, pipeline, job, std::max(0, nthreads)); !st) {
             error = st.message();
             if (error.rfind(recipe.source, 0) != 0)
                 error = recipe.source + ": " + error;
             return false;
         }
-        ssdo::Result result;
-        ssdo::Plan plan;
-        if (ssdo::Status st = ssdo::compute_planned(result, plan, frame, env, run.settings, std::max(0, nthreads));
-            !st) {
-            error = recipe.source + ": " + st.message();
-            return false;
-        }
-        const auto metadata = run.metadata(frame, report.preset);
-        frame = ssdo::Frame();  // free the AOVs before the image is composed
+        const ssdo::Result& result = frame_run.result;
+        const auto& metadata = frame_run.metadata;
 
         std::vector<ssdo_plugin::LayerView> layers;
         for (const auto& l : ssdo_plugin::result_layers(result)) {

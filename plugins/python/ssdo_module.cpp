@@ -80,6 +80,13 @@ bool to_value(const std::string& key, const py::handle& o, ssdo_plugin::Value& o
             m[kv.first.cast<std::string>()] = kv.second.cast<std::string>();
         }
         out = m;
+    } else if (py::isinstance<py::sequence>(o) && !py::isinstance<py::array>(o) && py::len(o) > 0 &&
+               py::isinstance<py::str>(o.cast<py::sequence>()[0])) {
+        try {
+            out = o.cast<std::vector<std::string>>();
+        } catch (const py::cast_error&) {
+            throw py::type_error("setting '" + key + "' needs a list of strings, got " + py_repr(o));
+        }
     } else if (py::isinstance<py::sequence>(o) || py::isinstance<py::array>(o)) {
         std::vector<double> v;
         try {
@@ -240,11 +247,8 @@ std::string projection_name(ssdo::Camera::Projection p)
 
 // ---- the calls -----------------------------------------------------------------------------
 
-py::dict process_file(const std::string& in_path, const std::string& out_path, const py::kwargs& kw)
+ssdo::WriteOptions write_options(const py::kwargs& kw)
 {
-    static const std::vector<std::string> reserved = {"half", "compression", "pass_through", "in_place",
-                                                      "single_part"};
-    RunOptions o = run_options(kw, reserved);
     ssdo::WriteOptions wo;
     wo.half = kw_get<bool>(kw, "half", wo.half);
     wo.compression = kw_get<std::string>(kw, "compression", wo.compression);
@@ -252,46 +256,108 @@ py::dict process_file(const std::string& in_path, const std::string& out_path, c
     wo.allow_overwrite_input = kw_get<bool>(kw, "in_place", wo.allow_overwrite_input);
     if (kw_get<bool>(kw, "single_part", false))
         wo.layout = ssdo::WriteOptions::Layout::SinglePart;
+    return wo;
+}
 
+// One frame through the library's pipeline (pipeline.h), as the CLI runs it.
+ssdo::FrameRun run_pipeline(const RunOptions& o, ssdo::FrameJob job)
+{
+    job.layers_from = o.layers_from;
+    job.views = o.views;
+    ssdo::FrameRun run;
     ssdo::Status st;
     std::string context;
-    ssdo::Counters counters;
-    ssdo::AovReport report;
-    ssdo::Frame frame;
     {
         py::gil_scoped_release nogil;
-        ssdo::Environment env;
-        [&] {
-            if (st = o.make_environment(env); !st) {
-                context = o.env_file;
-                return;
-            }
-            // As the CLI: only the AOVs the requested effects use are read, only the
-            // planned effects computed, known zeros written as zeros (plan.h).
-            ssdo::ReadOptions read = o.read;
-            read.roles_wanted = ssdo::plan_read_roles(o.settings);
-            if (st = ssdo::read_frame(frame, in_path, read, &report, o.threads); !st) {
-                context = in_path;
-                return;
-            }
-            ssdo::Result result;
-            ssdo::Plan plan;
-            if (st = ssdo::compute_planned(result, plan, frame, env, o.settings, o.threads, &counters); !st) {
-                context = in_path;
-                return;
-            }
-            for (auto& kv : o.metadata(frame, report.preset))
-                wo.metadata.push_back(kv);
-            wo.metadata.push_back({"ssdo/plan", plan.summary() + "; " + ssdo::format_counters(counters)});
-            if (st = ssdo::write_result(out_path, result, in_path, wo); !st)
-                context = out_path;
-        }();
+        ssdo::Pipeline pipeline;
+        if (st = ssdo::Pipeline::create(pipeline, o); st)
+            st = ssdo::run_frame(run, pipeline, job, o.threads);
     }
-    check(st, context);
-    py::dict d = counters_dict(counters);
-    d["preset"] = report.preset;
-    d["camera"] = frame.camera.source;
+    check(st);
+    return run;
+}
+
+py::dict run_dict(const ssdo::FrameRun& run, const RunOptions& o)
+{
+    py::dict d = counters_dict(run.counters);
+    d["preset"] = run.report.preset;
+    d["camera"] = run.camera.source;
     d["settings"] = o.settings.to_string();
+    py::list md;
+    for (const auto& kv : run.metadata)
+        md.append(py::make_tuple(kv.first, kv.second));
+    d["metadata"] = md;
+    return d;
+}
+
+py::dict process_file(const std::string& in_path, const std::string& out_path, const py::kwargs& kw)
+{
+    static const std::vector<std::string> reserved = {"half", "compression", "pass_through", "in_place",
+                                                      "single_part"};
+    RunOptions o = run_options(kw, reserved);
+    o.write = write_options(kw);
+    ssdo::FrameJob job;
+    job.input = in_path;
+    job.output = out_path;
+    return run_dict(run_pipeline(o, job), o);
+}
+
+// The AOVs of an in-memory image (compute_imagebuf: an OpenImageIO.ImageBuf taken apart by
+// ssdo/__init__.py) through the pipeline; nothing is written. `pixels` is HxWxC float32 over
+// the data window; `window` is (x, y, width, height, full_x, full_y, full_width,
+// full_height); `attributes` is [(name, kind, value)] with kind "string", "int", "float",
+// "double" (value a number or a sequence of numbers) or anything else (ignored values).
+py::dict process_image(const std::string& name, const py::object& pixels, const std::vector<std::string>& channels,
+                       const std::vector<int>& window, const py::list& attributes, const py::kwargs& kw)
+{
+    RunOptions o = run_options(kw, {"half", "pass_through"});
+    if (window.size() != 8)
+        throw py::value_error("window needs (x, y, width, height, full_x, full_y, full_width, full_height)");
+    ssdo::AovImage img;
+    img.name = name;
+    ssdo::AovPart part;
+    part.x = window[0], part.y = window[1], part.width = window[2], part.height = window[3];
+    part.full_x = window[4], part.full_y = window[5], part.full_width = window[6], part.full_height = window[7];
+    part.channels = channels;
+    for (const auto& item : attributes) {
+        auto t = item.cast<py::tuple>();
+        ssdo::AovAttribute a;
+        a.name = t[0].cast<std::string>();
+        const std::string kind = t[1].cast<std::string>();
+        if (kind == "string" && py::isinstance<py::str>(t[2])) {
+            a.kind = ssdo::AovAttribute::Kind::String;
+            a.text = t[2].cast<std::string>();
+        } else if (kind == "int" || kind == "float" || kind == "double") {
+            a.kind = kind == "int"     ? ssdo::AovAttribute::Kind::Int
+                     : kind == "float" ? ssdo::AovAttribute::Kind::Float
+                                       : ssdo::AovAttribute::Kind::Double;
+            if (py::isinstance<py::sequence>(t[2]) && !py::isinstance<py::str>(t[2]))
+                a.numbers = t[2].cast<std::vector<double>>();
+            else
+                a.numbers = {t[2].cast<double>()};
+        }
+        part.attributes.push_back(std::move(a));
+    }
+    // The part's name, as a file's: its subimage name, else its "name" attribute.
+    for (const char* key : {"name", "oiio:subimagename"})
+        for (const auto& a : part.attributes)
+            if (a.name == key && a.kind == ssdo::AovAttribute::Kind::String)
+                part.name = a.text;
+    py::ssize_t H = window[3], W = window[2];
+    const int nc = int(channels.size());
+    FloatArray px = image_array(pixels, "pixels", nc, H, W);
+    part.planes.assign(size_t(nc), std::vector<float>(size_t(H) * size_t(W)));
+    const float* src = px.data();
+    for (size_t i = 0; i < size_t(H) * size_t(W); ++i)
+        for (size_t c = 0; c < size_t(nc); ++c)
+            part.planes[c][i] = src[i * size_t(nc) + c];
+    img.parts.push_back(std::move(part));
+    ssdo::FrameJob job;
+    job.input = name;
+    job.image = &img;
+    ssdo::FrameRun run = run_pipeline(o, job);
+    py::dict d = run_dict(run, o);
+    d["layers"] = result_dict(run.result);
     return d;
 }
 
@@ -372,9 +438,7 @@ py::dict compute(const py::object& position, const py::object& normal, const py:
         py::ssize_t EH = -1, EW = -1;
         FloatArray e = image_array(env_obj, "env", 3, EH, EW);
         eh = int(EH), ew = int(EW);
-        check(ssdo::Environment::from_pixels(ew, eh, to_vector(e),
-                                             o.env_up == "z" ? ssdo::Environment::Up::Z : ssdo::Environment::Up::Y,
-                                             o.env_rotate, env),
+        check(ssdo::Environment::from_pixels(ew, eh, to_vector(e), o.env_up, o.env_rotate, env),
               "env");
     }
 
@@ -386,7 +450,7 @@ py::dict compute(const py::object& position, const py::object& normal, const py:
         [&] {
             if (!env_pixels)
                 if (st = o.make_environment(env); !st) {
-                    context = o.env_file;
+                    context = o.env;
                     return;
                 }
             if (space == "world") {
@@ -433,8 +497,10 @@ PYBIND11_MODULE(_ssdo, m)
                                  "All tunables of one SSDO run (the fields of ssdo::Settings, with its defaults). "
                                  "Settings(**kw) takes the same keywords as process_file().");
     s.def(py::init([](const py::kwargs& kw) {
-              static const std::vector<std::string> env_keys = {"env", "env_color", "env_up", "env_rotate",
-                                                                "preset", "aov", "fallback_hfov", "threads"};
+              static const std::vector<std::string> env_keys = {
+                  "env", "env_color", "env_up", "env_rotate", "preset", "aov", "fallback_hfov", "threads",
+                  "colorconfig", "working_space", "aov_colorspace", "output_colorspace", "env_colorspace",
+                  "peel", "mesh", "peel_thickness", "view", "layers_from"};
               for (auto item : kw)
                   for (const auto& k : env_keys)
                       if (item.first.cast<std::string>() == k)
@@ -585,9 +651,18 @@ PYBIND11_MODULE(_ssdo, m)
           "What `ssdo IN.exr -o OUT.exr` does: read the AOVs, estimate, write OUT.exr atomically (part 'ssdo' "
           "with the SSDO layers, then the input's parts copied unchanged; single_part=True: one part with the "
           "input's first part and the layers). Keywords: the settings (radius, samples, interleave, line, ..., "
-          "env, env_color, env_up, env_rotate, preset, aov, threads, settings=ssdo.Settings) and the writer's "
-          "half, compression, pass_through, in_place, single_part. Returns the counters, the preset and the "
-          "camera source.");
+          "env, env_color, env_up, env_rotate, preset, aov, threads, settings=ssdo.Settings), colour management "
+          "(colorconfig, working_space, aov_colorspace, output_colorspace, env_colorspace), visibility (peel, "
+          "mesh, peel_thickness, view, layers_from), spelled as the CLI's options, and the writer's half, "
+          "compression, pass_through, in_place, single_part. Returns the counters, the preset, the camera "
+          "source and the metadata written.");
+    m.def("process_image", &process_image, py::arg("name"), py::arg("pixels"), py::arg("channels"),
+          py::arg("window"), py::arg("attributes"),
+          "process_image(name, pixels, channels, window, attributes, **settings) -> dict\n\n"
+          "The pipeline of process_file on AOVs held in memory (what compute_imagebuf() calls): pixels HxWxC "
+          "float32 over the data window, channels their names, window (x, y, width, height, full_x, full_y, "
+          "full_width, full_height), attributes [(name, kind, value)]. Opens no file for the AOVs and writes "
+          "none. Returns process_file's dict plus 'layers' (the computed layers as numpy arrays).");
     m.def("inspect", &inspect, py::arg("path"),
           "inspect(path, preset='auto', aov=None) -> str: how the AOVs of `path` are mapped (`ssdo inspect`).");
     m.def("compute", &compute, py::arg("position"), py::arg("normal"), py::arg("albedo") = py::none(),
