@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages ssdo builds, tests and benchmarks with (the benchmarks'
-# plots need matplotlib, end_to_end.sh needs /usr/bin/time). Quiet and quick when they
+# plots need matplotlib, end_to_end.sh needs /usr/bin/time, the Python test strace). Quiet and quick when they
 # are all there already (no apt-get at all then). Needs root (or sudo) otherwise.
 set -euo pipefail
 PACKAGES=(
@@ -10,7 +10,7 @@ PACKAGES=(
   libembree-dev libglm-dev libtbb-dev
   libgtest-dev libbenchmark-dev
   python3-openimageio python3-numpy python3-dev pybind11-dev nlohmann-json3-dev
-  python3-matplotlib time
+  python3-matplotlib time strace
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -7,7 +7,7 @@ plugin is on OIIO_LIBRARY_PATH. The SSDO channels (SSAO.*, SSDO_*.*) must be
 bit-identical; so must the pass-through channels both hold. With --ssdo-only only the
 SSDO channels are compared (and must be the same set). --channels=A,B,C requires A to
 hold exactly those channels, in that order. --metadata also requires equal
-"ssdo/version" and "ssdo/settings". Exits non-zero with a message on the first difference.
+values of every "ssdo/..." attribute of B (the CLI's 9 keys). Exits non-zero with a message on the first difference.
 """
 import sys
 
@@ -75,7 +75,10 @@ def main(argv):
             d = np.abs(x.astype(np.float64) - y.astype(np.float64))
             bad = int(np.count_nonzero(x.view(np.uint32) != y.view(np.uint32)))
             sys.exit(f"compare_exr: channel {n}: {bad} pixels differ (max |diff| {np.nanmax(d):g})")
-    for attr in ("ssdo/version", "ssdo/settings") if metadata else ():
+    # Every ssdo/* key the CLI (B) writes: version, visibility, settings, camera, preset,
+    # environment, colorconfig, colorspaces, plan.
+    keys = sorted({p.name for p in sb.extra_attribs if p.name.startswith("ssdo/")} | {"ssdo/version"})
+    for attr in keys if metadata else ():
         va, vb = sa.getattribute(attr), sb.getattribute(attr)
         if va is None or va != vb:
             sys.exit(f"compare_exr: metadata {attr} differs: {va!r} vs {vb!r}")

@@ -63,6 +63,24 @@ run_cli -q --samples 16 --env-rotate 45 "$tmp/shots/crop.exr" -o "$tmp/cli_crop.
 [ -f "$tmp/crop_out.exr" ] && { "$py" "$compare" $file_meta "$tmp/crop_out.exr" "$tmp/cli_crop.exr" \
   && ok "cropped source (data window 40x30+10+8)" || fail "cropped source"; }
 
+# 3d. Colour management and the mesh peel: the recipe's settings spelled as the CLI's
+#     options (paths relative to the recipe) give the CLI's bits and metadata.
+mkdir -p "$tmp/cc"
+cp "$(dirname "$0")/../../ocio/config.ocio" "$tmp/cc/studio.ocio"
+run_cli -q scene cornell --size 48x36 -o "$tmp/cc/shot.exr" --mesh "$tmp/cc/cornell.obj" || fail "making the scene"
+cat > "$tmp/cc/cc.ssdo" <<JSON
+{"source": "shot.exr",
+ "settings": {"samples": 16, "colorconfig": "studio.ocio", "working_space": "ACEScg",
+              "aov_colorspace": "srgb_texture", "output_colorspace": "ACEScg", "peel": "mesh",
+              "mesh": "cornell.obj"}}
+JSON
+( cd "$tmp" && "$oiiotool" cc/cc.ssdo -o "$tmp/cc_out.exr" ) > "$tmp/log3d" 2>&1 || { cat "$tmp/log3d"; fail "colour + mesh recipe"; }
+run_cli -q --samples 16 --colorconfig "$tmp/cc/studio.ocio" --working-space ACEScg --aov-colorspace srgb_texture \
+  --output-colorspace ACEScg --peel mesh --mesh "$tmp/cc/cornell.obj" "$tmp/cc/shot.exr" -o "$tmp/cli_cc.exr" \
+  || fail "CLI colour + mesh run"
+[ -f "$tmp/cc_out.exr" ] && { "$py" "$compare" $file_meta "$tmp/cc_out.exr" "$tmp/cli_cc.exr" \
+  && ok "colorconfig + working_space + peel mesh == CLI" || fail "colorconfig + working_space + peel mesh"; }
+
 # 3c. valid_file(): the extension and a JSON object, nothing else.
 printf '{"source": ' > "$tmp/broken.ssdo"
 "$py" - "$example" "$tmp" <<'PY' && ok "valid_file" || fail "valid_file"

@@ -137,7 +137,8 @@ def compute_imagebuf(imagebuf, **settings):
     ospec.full_x, ospec.full_y, ospec.full_width, ospec.full_height = (spec.full_x, spec.full_y, spec.full_width,
                                                                        spec.full_height)
     for p in spec.extra_attribs:
-        ospec.attribute(p.name, oiio.TypeDesc(p.type), p.value)
+        if not p.name.startswith("ssdo/"):  # an earlier run's metadata is replaced, as the CLI's writer does
+            ospec.attribute(p.name, oiio.TypeDesc(p.type), p.value)
     ospec.channelnames = tuple(names)
     for role, index in (("alpha_channel", spec.alpha_channel), ("z_channel", spec.z_channel)):
         keep = pass_through and 0 <= index < spec.nchannels and in_names[index] in names

@@ -257,6 +257,100 @@ class TestCompute(Base):
         np.testing.assert_allclose(a["SSDO_direct"], b["SSDO_direct"], rtol=1e-3, atol=1e-4)
 
 
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
+
+
+def ssdo_metadata(spec):
+    return {p.name: p.value for p in spec.extra_attribs if p.name.startswith("ssdo/")}
+
+
+class TestHostsEqualCli(Base):
+    """Colour management and the mesh peel: process_file and compute_imagebuf give the
+    CLI's bits and its ssdo/* metadata on the same settings (one run_frame for every host)."""
+
+    def run_cli(self, out, *args):
+        env = dict(os.environ)
+        env.pop("OIIO_LIBRARY_PATH", None)
+        subprocess.run([CLI, "-q", *CLI_ARGS, *args, self.aovs, "-o", out], check=True, env=env)
+        return read_exr(out)
+
+    def check_hosts(self, cli_args, keywords, name):
+        cli_spec, cli = self.run_cli(os.path.join(self.tmp, f"cli_{name}.exr"), *cli_args)
+        names = sorted(n for n in cli if is_ssdo(n))
+        want_meta = ssdo_metadata(cli_spec)
+        self.assertIn("ssdo/colorspaces", want_meta)
+        py_out = os.path.join(self.tmp, f"py_{name}.exr")
+        ssdo.process_file(self.aovs, py_out, **SETTINGS, **keywords)
+        spec, got = read_exr(py_out)
+        self.assertBitIdentical(got, cli, names)
+        self.assertEqual(ssdo_metadata(spec), want_meta)
+        ib_spec, ib = imagebuf_channels(ssdo.compute_imagebuf(oiio.ImageBuf(self.aovs), **SETTINGS, **keywords))
+        self.assertBitIdentical(ib, cli, names)
+        self.assertEqual(ssdo_metadata(ib_spec), want_meta)
+        return want_meta
+
+    def test_colorconfig_and_working_space(self):
+        cfg = os.path.join(self.tmp, "studio.ocio")
+        with open(os.path.join(REPO, "ocio", "config.ocio"), "rb") as src, open(cfg, "wb") as dst:
+            dst.write(src.read())
+        meta = self.check_hosts(
+            ["--colorconfig", cfg, "--working-space", "ACEScg", "--aov-colorspace", "srgb_texture",
+             "--output-colorspace", "ACEScg"],
+            dict(colorconfig=cfg, working_space="ACEScg", aov_colorspace="srgb_texture", output_colorspace="ACEScg"),
+            "color")
+        self.assertTrue(meta["ssdo/colorconfig"].endswith("studio.ocio"), meta)
+        self.assertIn("working=ACEScg", meta["ssdo/colorspaces"])
+
+    def test_peel_mesh(self):
+        # The scene's mesh (the scene is the same on every run: self.aovs's geometry).
+        mesh = os.path.join(self.tmp, "cornell.obj")
+        aovs = os.path.join(self.tmp, "x_mesh.exr")
+        subprocess.run([CLI, "-q", "scene", "cornell", "--size", "48x36", "-o", aovs, "--mesh", mesh], check=True)
+        meta = self.check_hosts(["--peel", "mesh", "--mesh", mesh], dict(peel="mesh", mesh=mesh), "mesh")
+        self.assertTrue(meta["ssdo/visibility"].startswith("peel mesh"), meta)
+
+
+class TestImageBufWritesNoFile(Base):
+    """compute_imagebuf on an ImageBuf held in memory creates no file: run in a child
+    Python under strace (scripts/setup.sh installs it), no open() may write or create a
+    file; its TMPDIR and working directory are an empty read-only folder that stays empty
+    (a scratch file there fails the call, unless run as root). The old implementation,
+    a temporary EXR in TMPDIR, fails all three."""
+
+    CHILD = """
+import sys, numpy as np, OpenImageIO as oiio, ssdo
+src = oiio.ImageBuf(sys.argv[1])
+px = src.get_pixels(oiio.FLOAT)
+mem = oiio.ImageBuf(src.spec())   # an ImageBuf in memory, no file behind it
+assert mem.set_pixels(mem.roi, px)
+out = ssdo.compute_imagebuf(mem, radius=0.4, samples=16)
+assert "SSAO.Y" in out.spec().channelnames
+print("ok")
+"""
+
+    def test_no_file_is_written(self):
+        empty = os.path.join(self.tmp, "empty")
+        os.mkdir(empty)
+        env = dict(os.environ, TMPDIR=empty, TMP=empty, TEMP=empty, PYTHONDONTWRITEBYTECODE="1")
+        cmd = [sys.executable, "-c", self.CHILD, self.aovs]
+        strace = "/usr/bin/strace"
+        self.assertTrue(os.access(strace, os.X_OK), "strace is not installed (scripts/setup.sh installs it)")
+        log = os.path.join(self.tmp, "strace.log")
+        cmd = [strace, "-f", "-qq", "-e", "trace=open,openat,creat", "-o", log] + cmd
+        os.chmod(empty, 0o555)
+        try:
+            r = subprocess.run(cmd, cwd=empty, env=env, capture_output=True, text=True)
+        finally:
+            os.chmod(empty, 0o755)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("ok", r.stdout)
+        self.assertEqual(os.listdir(empty), [], "compute_imagebuf left files in TMPDIR / the working directory")
+        with open(log) as f:
+            writes = [line for line in f if ("O_WRONLY" in line or "O_RDWR" in line or "O_CREAT" in line
+                                             or "creat(" in line) and "= -1" not in line and "/dev/" not in line]
+        self.assertEqual(writes, [], "files opened for writing:\n" + "".join(writes))
+
+
 class TestSettings(unittest.TestCase):
     def test_defaults_are_the_librarys(self):
         s = ssdo.Settings()
