@@ -474,25 +474,9 @@ py::dict compute(const py::object& position, const py::object& normal, const py:
     return result_dict(result);
 }
 
-}  // namespace
-
-PYBIND11_MODULE(_ssdo, m)
+// The Settings class: the fields of ssdo::Settings, defaults from ssdo::Settings{}.
+void def_settings(py::module_& m)
 {
-    m.doc() = "Screen-Space Directional Occlusion (Ritschel et al. 2009) for renderer AOVs: the compiled core "
-              "of the ssdo package.";
-    error_type() = py::reinterpret_borrow<py::object>(
-        PyErr_NewExceptionWithDoc("ssdo.Error", "A failed ssdo call; the message names the file, role or setting.",
-                                  PyExc_RuntimeError, nullptr));
-    m.attr("Error") = error_type();
-    m.attr("__version__") = ssdo::version();
-    m.def("version", [] { return std::string(ssdo::version()); }, "The library's version string.");
-
-    m.attr("EFFECT_AO") = unsigned(ssdo::kEffectAO);
-    m.attr("EFFECT_DIRECT") = unsigned(ssdo::kEffectDirect);
-    m.attr("EFFECT_INDIRECT") = unsigned(ssdo::kEffectIndirect);
-    m.attr("EFFECT_ALL") = unsigned(ssdo::kEffectAll);
-
-    // ---- Settings: the fields of ssdo::Settings, defaults from ssdo::Settings{} --------
     py::class_<ssdo::Settings> s(m, "Settings",
                                  "All tunables of one SSDO run (the fields of ssdo::Settings, with its defaults). "
                                  "Settings(**kw) takes the same keywords as process_file().");
@@ -577,7 +561,10 @@ PYBIND11_MODULE(_ssdo, m)
                    x.to_string() + ")";
         });
 
-    // ---- Camera -------------------------------------------------------------------------
+}
+
+void def_camera(py::module_& m)
+{
     py::class_<ssdo::Camera> c(m, "Camera",
                                "A pinhole or orthographic camera (ssdo::Camera): camera space +x right, +y up, "
                                "looking down -z; pixel space is the display window, y down.");
@@ -645,7 +632,10 @@ PYBIND11_MODULE(_ssdo, m)
             return os.str();
         });
 
-    // ---- functions -------------------------------------------------------------------
+}
+
+void def_functions(py::module_& m)
+{
     m.def("process_file", &process_file, py::arg("in_path"), py::arg("out_path"),
           "process_file(in_path, out_path, **settings) -> dict\n\n"
           "What `ssdo IN.exr -o OUT.exr` does: read the AOVs, estimate, write OUT.exr atomically (part 'ssdo' "
@@ -675,4 +665,27 @@ PYBIND11_MODULE(_ssdo, m)
           "horizontal field of view in degrees. valid: optional HxW mask (0 = background). env: a lat-long map "
           "path or an HxWx3 array. Returns {'SSAO': HxW, 'SSDO_direct': HxWx3, 'SSDO_indirect': ..., "
           "'SSDO_beauty': ..., 'SSDO_bent': ...} holding the layers that were computed.");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_ssdo, m)
+{
+    m.doc() = "Screen-Space Directional Occlusion (Ritschel et al. 2009) for renderer AOVs: the compiled core "
+              "of the ssdo package.";
+    error_type() = py::reinterpret_borrow<py::object>(
+        PyErr_NewExceptionWithDoc("ssdo.Error", "A failed ssdo call; the message names the file, role or setting.",
+                                  PyExc_RuntimeError, nullptr));
+    m.attr("Error") = error_type();
+    m.attr("__version__") = ssdo::version();
+    m.def("version", [] { return std::string(ssdo::version()); }, "The library's version string.");
+
+    m.attr("EFFECT_AO") = unsigned(ssdo::kEffectAO);
+    m.attr("EFFECT_DIRECT") = unsigned(ssdo::kEffectDirect);
+    m.attr("EFFECT_INDIRECT") = unsigned(ssdo::kEffectIndirect);
+    m.attr("EFFECT_ALL") = unsigned(ssdo::kEffectAll);
+
+    def_settings(m);
+    def_camera(m);
+    def_functions(m);
 }

@@ -35,17 +35,12 @@ struct Settings {
     /// Range [1, 4096]. Default 128 (with the default interleave: 8 a pixel).
     int samples = 128;
     /// Interleaving block size M: neighbouring M×M pixels use different direction
-    /// sets, the geometry-aware blur merges them. 1 disables. Range [1, 8]. Default 4:
-    /// with 128 samples the accuracy-vs-time rule's pick (README "Accuracy and speed";
-    /// docs/accuracy.md). Against 64 samples at M = 2 (the previous default) it is as
-    /// close or closer to the references on every layer and 0.8× the time, but its 5×5
-    /// blur lightens contact shadows within a pixel or two of a crease (the corner scene
-    /// at h = 0.02: 0.075 above the closed form, against 0.052).
+    /// sets, the geometry-aware blur merges them. 1 disables. Range [1, 8]. Default 4
+    /// (why: docs/performance.md, "The defaults").
     int interleave = 4;
     /// Steps K along each sample direction ("samples on a line"): the sample segment
     /// is tested at K points so occluders a single point test misses are found.
-    /// Range [1, 64]. Default 4 (tuned on the Cycles fixture: SSAO RMSE 0.022 against
-    /// Cycles' AO pass, against 0.031 with 2 steps).
+    /// Range [1, 64]. Default 4 (docs/performance.md, "The defaults").
     int line_steps = 4;
     /// Geometry-aware (depth + normal) blur that removes the interleaving pattern.
     /// Default on.
@@ -64,8 +59,8 @@ struct Settings {
     /// Range check, the depth buffer's thickness model: a surface occludes a sample point
     /// only if it lies less than `range_check · radius` in front of it, i.e. every
     /// visible surface is taken to be that thick (farther in front, it is a distant
-    /// surface, not a neighbour). In units of radius. Range [0.1, 1e6]. Default 1 (tuned
-    /// on the Cycles fixture: SSAO RMSE 0.022 against 0.054 with 4).
+    /// surface, not a neighbour). In units of radius. Range [0.1, 1e6]. Default 1
+    /// (docs/performance.md, "The defaults").
     float range_check = 1.0f;
     /// How the bounce's sender area A_s of eq. (2) is chosen.
     enum class SenderArea {

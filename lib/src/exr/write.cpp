@@ -318,7 +318,7 @@ Status write_single_part(const std::string& out_path, const Result& result, cons
 // re-encoded). Pass-through is then bit-exact whatever the input's compression (a lossy
 // DWAA/B44 pass is not degraded again by each run), keeps every part of a multi-part
 // input, and costs a file copy instead of a decode and an encode of every channel, which
-// is most of a plain run's time (tests/bench/end_to_end.sh; README, "Accuracy and speed").
+// is most of a plain run's time (tests/bench/end_to_end.sh; docs/performance.md).
 
 constexpr const char* kResultPart = "ssdo";
 
