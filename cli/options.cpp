@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "options.h"
 
+#include <ssdo/options.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -11,14 +13,34 @@ namespace ssdo_cli {
 
 namespace {
 
-// One row of the option table. `apply` returns "" or an error message.
-struct OptionDef {
+// What --help says of an option.
+struct Head {
     const char* names;  // "-o|--output"
     const char* arg;    // "" for a flag
     std::string def;    // default, as --help prints it
-    const char* help;
+    std::string help;
+};
+
+// One row of the option table. `apply` returns "" or an error message.
+struct OptionDef {
+    Head head;
     std::function<std::string(Options&, const std::string&)> apply;
 };
+
+// The head of an option of a run: from the library's table (options.h), with its unit
+// and range. The rows without one are the job's (output, sequences, verbosity).
+Head lib(const char* key)
+{
+    const ssdo::OptionInfo* o = ssdo::find_option(key);
+    if (!o)
+        std::abort();  // a row of this file names a key the library's table lacks
+    std::string help = o->help, extra = o->unit;
+    if (*o->range && std::string(o->range) != o->arg)  // "y|z" is the argument already
+        extra += (extra.empty() ? "" : ", ") + std::string(o->range);
+    if (!extra.empty())
+        help += "; " + extra;
+    return {o->cli, o->arg, o->value, help};
+}
 
 std::string parse_float(const std::string& s, float& out, const char* what)
 {
@@ -59,42 +81,36 @@ std::string parse_rgb(const std::string& s, float rgb[3])
     return "";
 }
 
-std::string fmt(float v)
-{
-    std::ostringstream os;
-    os << v;
-    return os.str();
-}
-
+// The CLI's options in --help order: the library's rows (lib(key), options.h) with how the
+// command line parses them, and the job's own. A table, hence one function this long.
 const std::vector<OptionDef>& table()
 {
     static const ssdo::Settings d;
     static const std::vector<OptionDef> t = {
-        {"-o|--output", "FILE", "", "output EXR (run), or the AOV EXR to write (scene)",
+        {{"-o|--output", "FILE", "", "output EXR (run), or the AOV EXR to write (scene)"},
          [](Options& o, const std::string& v) { o.output = v; return std::string(); }},
-        {"--radius", "R", fmt(d.radius), "sampling radius r_max, world units (as a ray-traced AO distance)",
+        {lib("radius"),
          [](Options& o, const std::string& v) { return parse_float(v, o.settings.radius, "--radius"); }},
-        {"--samples", "N", std::to_string(d.samples), "directions per interleave block (each pixel takes N/M²)",
+        {lib("samples"),
          [](Options& o, const std::string& v) { return parse_int(v, o.settings.samples, "--samples"); }},
-        {"--interleave", "M", std::to_string(d.interleave), "interleaved sampling block size M×M (1 = off)",
+        {lib("interleave"),
          [](Options& o, const std::string& v) { return parse_int(v, o.settings.interleave, "--interleave"); }},
-        {"--line", "K", std::to_string(d.line_steps), "depth tests per direction (samples on a line)",
+        {lib("line"),
          [](Options& o, const std::string& v) { return parse_int(v, o.settings.line_steps, "--line"); }},
-        {"--blur", "on|off", d.blur ? "on" : "off", "geometry-aware blur after interleaving",
+        {lib("blur"),
          [](Options& o, const std::string& v) {
              if (v != "on" && v != "off")
                  return std::string("--blur takes on or off, got '") + v + "'";
              o.settings.blur = v == "on";
              return std::string();
          }},
-        {"--blur-radius", "PX", std::to_string(d.blur_radius), "blur half-width in pixels (0 = from --interleave)",
+        {lib("blur_radius"),
          [](Options& o, const std::string& v) { return parse_int(v, o.settings.blur_radius, "--blur-radius"); }},
-        {"--bias", "F", fmt(d.bias), "occlusion bias, fraction of the radius",
+        {lib("bias"),
          [](Options& o, const std::string& v) { return parse_float(v, o.settings.bias, "--bias"); }},
-        {"--range-check", "F", fmt(d.range_check), "occluders farther than F·radius in front do not occlude",
+        {lib("range_check"),
          [](Options& o, const std::string& v) { return parse_float(v, o.settings.range_check, "--range-check"); }},
-        {"--sender-area", "auto|paper|A", "auto",
-         "bounce sender area: matched to the sampling (auto), the paper's π·r²/N, or A world units²",
+        {lib("sender_area"),
          [](Options& o, const std::string& v) {
              using SA = ssdo::Settings::SenderArea;
              if (v == "auto" || v == "paper") {
@@ -104,13 +120,12 @@ const std::vector<OptionDef>& table()
              o.settings.sender_mode = SA::Fixed;
              return parse_float(v, o.settings.sender_area, "--sender-area");
          }},
-        {"--effects", "LIST", ssdo::format_effects(d.effects), "effects to compute: ao,direct,indirect or all",
+        {lib("effects"),
          [](Options& o, const std::string& v) {
              auto st = ssdo::parse_effects(v, o.settings.effects);
              return st ? std::string() : "--effects: " + st.message();
          }},
-        {"--estimator", "ssdo|gtao|bitmask", "ssdo",
-         "AO estimator: SSDO point samples, GTAO (Jimenez 2016) or visibility bitmask (Therrien 2023)",
+        {lib("estimator"),
          [](Options& o, const std::string& v) {
              using E = ssdo::Settings::Estimator;
              if (v == "ssdo")
@@ -123,103 +138,96 @@ const std::vector<OptionDef>& table()
                  return std::string("--estimator takes ssdo, gtao or bitmask, got '") + v + "'";
              return std::string();
          }},
-        {"--multibounce", "", "off", "apply the Jimenez et al. 2016 multibounce fit to SSAO",
+        {lib("multibounce"),
          [](Options& o, const std::string&) { o.settings.multibounce = true; return std::string(); }},
-        {"--bent", "", "off", "also write the bent normal layer SSDO_bent",
+        {lib("bent"),
          [](Options& o, const std::string&) { o.settings.bent_normals = true; return std::string(); }},
-        {"--beauty-direct", "", "off", "add the renderer's direct light to SSDO_beauty",
+        {lib("beauty_direct"),
          [](Options& o, const std::string&) { o.settings.beauty_include_direct = true; return std::string(); }},
-        {"--seed", "S", std::to_string(d.seed), "seed of the sampling pattern (frame-independent)",
+        {lib("seed"),
          [](Options& o, const std::string& v) {
              int s = 0;
              auto e = parse_int(v, s, "--seed");
              o.settings.seed = std::uint32_t(s);
              return e;
          }},
-        {"--env", "FILE", "", "lat-long environment map (EXR, HDR, PNG, ...) for SSDO_direct",
+        {lib("env"),
          [](Options& o, const std::string& v) { o.env_file = v; return std::string(); }},
-        {"--env-color", "R,G,B", "1,1,1", "constant environment radiance (when no --env)",
+        {lib("env_color"),
          [](Options& o, const std::string& v) { return parse_rgb(v, o.env_color); }},
-        {"--env-up", "y|z", "y", "the environment map's up axis (z for Blender scenes)",
+        {lib("env_up"),
          [](Options& o, const std::string& v) {
              if (v != "y" && v != "z")
                  return std::string("--env-up takes y or z, got '") + v + "'";
              o.env_up = v;
              return std::string();
          }},
-        {"--env-rotate", "DEG", "0", "rotate the environment about its up axis, degrees",
+        {lib("env_rotate"),
          [](Options& o, const std::string& v) { return parse_float(v, o.env_rotate, "--env-rotate"); }},
-        {"--threads", "N", "0", "worker threads, EXR (de)compression included (0 = all cores)",
+        {lib("threads"),
          [](Options& o, const std::string& v) {
              auto e = parse_int(v, o.threads, "--threads");
              if (e.empty() && o.threads < 0)
                  e = "--threads must be ≥ 0";
              return e;
          }},
-        {"-d", "half|float", "float", "pixel type of the new layers",
+        {lib("half"),
          [](Options& o, const std::string& v) {
              if (v != "half" && v != "float")
                  return std::string("-d takes half or float, got '") + v + "'";
              o.write.half = v == "half";
              return std::string();
          }},
-        {"--compression", "NAME", "zip", "EXR compression of the new layers (none, zip, zips, piz, dwaa, ...)",
+        {lib("compression"),
          [](Options& o, const std::string& v) { o.write.compression = v; return std::string(); }},
-        {"--single-part", "", "off",
-         "one output part: the input's first part re-encoded with the result (default: part 'ssdo' with the "
-         "result, then the input's parts copied unchanged)",
+        {lib("single_part"),
          [](Options& o, const std::string&) {
              o.write.layout = ssdo::WriteOptions::Layout::SinglePart;
              return std::string();
          }},
-        {"--no-clobber", "", "off", "do not overwrite an existing output",
+        {{"--no-clobber", "", "off", "do not overwrite an existing output"},
          [](Options& o, const std::string&) { o.no_clobber = true; return std::string(); }},
-        {"--frames", "LIST", "", "frames of a sequence pattern (shot.#.exr, %04d, @): 1-100x2,120",
+        {{"--frames", "LIST", "", "frames of a sequence pattern (shot.#.exr, %04d, @): 1-100x2,120"},
          [](Options& o, const std::string& v) { o.frames = v; return std::string(); }},
-        {"--framepadding", "N", "4", "digits of the '#' frame pattern",
+        {{"--framepadding", "N", "4", "digits of the '#' frame pattern"},
          [](Options& o, const std::string& v) {
              auto e = parse_int(v, o.frame_padding, "--framepadding");
              if (e.empty() && (o.frame_padding < 1 || o.frame_padding > 10))
                  e = "--framepadding must be 1..10";
              return e;
          }},
-        {"--parallel-frames", "N", "1", "frames processed at once (threads are shared between them)",
+        {{"--parallel-frames", "N", "1", "frames processed at once (threads are shared between them)"},
          [](Options& o, const std::string& v) {
              auto e = parse_int(v, o.parallel_frames, "--parallel-frames");
              if (e.empty() && (o.parallel_frames < 1 || o.parallel_frames > 64))
                  e = "--parallel-frames must be 1..64";
              return e;
          }},
-        {"--skip-existing", "", "off", "skip frames whose output exists (resume a killed job)",
+        {{"--skip-existing", "", "off", "skip frames whose output exists (resume a killed job)"},
          [](Options& o, const std::string&) { o.skip_existing = true; return std::string(); }},
-        {"--skip-bad-frames", "", "on", "a failed frame does not stop the others (always; exit code is still 1)",
+        {{"--skip-bad-frames", "", "on", "a failed frame does not stop the others (always; exit code is still 1)"},
          [](Options&, const std::string&) { return std::string(); }},
-        {"--in-place", "", "off", "allow the output to be the input (still written via a temp file)",
+        {lib("in_place"),
          [](Options& o, const std::string&) { o.in_place = true; o.write.allow_overwrite_input = true; return std::string(); }},
-        {"--colorconfig", "FILE", "$OCIO, else bundled", "OpenColorIO config",
+        {lib("colorconfig"),
          [](Options& o, const std::string& v) { o.color_config = v; return std::string(); }},
-        {"--env-colorspace", "NAME", "from the file", "colourspace of --env (8-bit: sRGB texture, float: scene_linear)",
+        {lib("env_colorspace"),
          [](Options& o, const std::string& v) { o.env_colorspace = v; return std::string(); }},
-        {"--aov-colorspace", "NAME", "scene_linear", "colourspace of the albedo and direct AOVs",
+        {lib("aov_colorspace"),
          [](Options& o, const std::string& v) { o.aov_colorspace = v; return std::string(); }},
-        {"--working-space", "NAME", "scene_linear", "colourspace the estimators work in",
+        {lib("working_space"),
          [](Options& o, const std::string& v) { o.working_space = v; return std::string(); }},
-        {"--output-colorspace", "NAME", "the working space", "colourspace of the written light layers",
+        {lib("output_colorspace"),
          [](Options& o, const std::string& v) { o.output_colorspace = v; return std::string(); }},
-        {"--preview", "PNG", "", "also write an 8-bit sRGB preview picture",
+        {{"--preview", "PNG", "", "also write an 8-bit sRGB preview picture"},
          [](Options& o, const std::string& v) { o.preview = v; return std::string(); }},
-        {"--preview-layer", "NAME", "auto", "layer of the preview: SSAO, SSDO_direct, SSDO_indirect, SSDO_beauty",
+        {lib("preview_layer"),
          [](Options& o, const std::string& v) { o.preview_layer = v; return std::string(); }},
-        {"--preview-exposure", "STOPS", "0", "exposure of colour previews",
+        {lib("preview_exposure"),
          [](Options& o, const std::string& v) { return parse_float(v, o.preview_exposure, "--preview-exposure"); }},
-        {"--preset", "NAME", "auto",
-         "renderer preset of the input AOVs: auto (detect), generic, cycles, arnold, renderman, vray, karma, redshift",
+        {lib("preset"),
          [](Options& o, const std::string& v) { o.read.preset = v; return std::string(); }},
-        {"--aov", "ROLE=CH[:Q]...", "",
-         "map a role to channels, repeatable (see docs/conventions.md). ROLE: position normal depth albedo direct "
-         "alpha; CH: full names 'N.X,N.Y,N.Z', one layer 'N', or empty to keep the preset's; Q: world camera "
-         "camera_lh (position/normal), signed unit01 (normal), planar ray invz raw neg ramp=D0,D1 (depth), "
-         "radiance lighting (direct). e.g. --aov normal=N:camera:unit01 --aov depth=VRayZDepth:ramp=0,1000",
+        {lib("aov"),
          [](Options& o, const std::string& v) {
              const auto eq = v.find('=');
              if (eq == std::string::npos || eq == 0)
@@ -230,8 +238,7 @@ const std::vector<OptionDef>& table()
              o.read.aov_overrides.push_back({role, value});
              return std::string();
          }},
-        {"--fov", "DEG", "", "horizontal field of view of a pinhole camera, for files without camera matrices or "
-                             "world positions (with --camera-matrix: the camera, overriding the file)",
+        {lib("fov"),
          [](Options& o, const std::string& v) {
              float f = 0;
              auto e = parse_float(v, f, "--fov");
@@ -240,7 +247,7 @@ const std::vector<OptionDef>& table()
              o.read.fallback_hfov = f;
              return e;
          }},
-        {"--ortho-width", "W", "", "orthographic camera, W world units across the image (like --fov otherwise)",
+        {lib("ortho_width"),
          [](Options& o, const std::string& v) {
              float f = 0;
              auto e = parse_float(v, f, "--ortho-width");
@@ -249,11 +256,7 @@ const std::vector<OptionDef>& table()
              o.read.fallback_ortho_width = f;
              return e;
          }},
-        {"--camera-matrix", "M", "",
-         "world-to-camera 4x4 as 16 numbers row by row ('a,b,...' or quoted with spaces): row-major, acting on "
-         "column vectors (p_cam = M p_world), camera space +x right, +y up, looking down -z (the inverse of a "
-         "Blender/Maya/Houdini camera's world matrix; OpenEXR's worldToCamera is the transpose with z negated). "
-         "Needs --fov or --ortho-width",
+        {lib("camera_matrix"),
          [](Options& o, const std::string& v) {
              std::string text = v;
              for (char& c : text)
@@ -282,7 +285,7 @@ const std::vector<OptionDef>& table()
              o.read.camera_pose = mat;
              return std::string();
          }},
-        {"--size", "WxH", "640x480", "image size (scene)",
+        {{"--size", "WxH", "640x480", "image size (scene)"},
          [](Options& o, const std::string& v) {
              auto x = v.find('x');
              if (x == std::string::npos)
@@ -294,54 +297,46 @@ const std::vector<OptionDef>& table()
                  e = "--size must be between 1x1 and 16384x16384";
              return e;
          }},
-        {"--mesh", "FILE", "", "scene: also write the geometry as OBJ; run: the scene's world-space mesh "
-                               "(OBJ/PLY) for --peel mesh and --reference",
+        {lib("mesh"),
          [](Options& o, const std::string& v) { o.mesh = v; return std::string(); }},
-        {"--peel", "off|layers|mesh|auto", "auto",
-         "Embree visibility: layers = the frame's depth layer, the further layers in its file (Zback, Z2, "
-         "Pback, deep samples, peeled parts) and the --view renders, rebuilt as surfaces; mesh = --mesh; "
-         "auto = mesh if given, else layers if the file has further layers or a --view is given, else off",
+        {lib("peel"),
          [](Options& o, const std::string& v) {
              if (v != "off" && v != "layers" && v != "mesh" && v != "auto")
                  return std::string("--peel takes off, layers, mesh or auto, got '") + v + "'";
              o.peel = v;
              return std::string();
          }},
-        {"--view", "FILE", "", "repeatable: another render of the same frame from another camera (its own camera "
-                               "from its file; # / %04d follow the frame) whose first layer --peel layers adds",
+        {lib("view"),
          [](Options& o, const std::string& v) { o.views.push_back(v); return std::string(); }},
-        {"--layers-from", "FILE", "",
-         "repeatable: another file of the same frame, camera and data window — a renderer's deep output, "
-         "separately peeled passes, a Zback pass (# / %04d follow the frame) — whose further depth layers "
-         "--peel layers adds to the input's own",
+        {lib("layers_from"),
          [](Options& o, const std::string& v) { o.layer_files.push_back(v); return std::string(); }},
-        {"--peel-thickness", "W", "0", "thickness of the rebuilt depth layer, world units (0 = a thin surface)",
+        {lib("peel_thickness"),
          [](Options& o, const std::string& v) {
              auto e = parse_float(v, o.peel_thickness, "--peel-thickness");
              if (e.empty() && o.peel_thickness < 0)
                  e = "--peel-thickness must be ≥ 0";
              return e;
          }},
-        {"--reference", "", "off", "brute-force ray-traced AO and direct light against --mesh (ground truth)",
+        {lib("reference"),
          [](Options& o, const std::string&) { o.reference = true; return std::string(); }},
-        {"--reference-samples", "N", "256", "rays per pixel of --reference",
+        {lib("reference_samples"),
          [](Options& o, const std::string& v) {
              auto e = parse_int(v, o.reference_samples, "--reference-samples");
              if (e.empty() && (o.reference_samples < 1 || o.reference_samples > 65536))
                  e = "--reference-samples must be 1..65536";
              return e;
          }},
-        {"--explain", "", "off",
+        {{"--explain", "", "off",
          "print the plan (inputs found, effects run and skipped and why, channels read, estimated cost); "
-         "without -o nothing is computed or written, with -o the run follows and its actual cost is printed",
+         "without -o nothing is computed or written, with -o the run follows and its actual cost is printed"},
          [](Options& o, const std::string&) { o.explain = true; return std::string(); }},
-        {"-v", "", "", "verbose: print the AOV mapping, settings and counters",
+        {{"-v", "", "", "verbose: print the AOV mapping, settings and counters"},
          [](Options& o, const std::string&) { o.verbosity = 2; return std::string(); }},
-        {"-q", "", "", "quiet: errors only",
+        {{"-q", "", "", "quiet: errors only"},
          [](Options& o, const std::string&) { o.verbosity = 0; return std::string(); }},
-        {"--version", "", "", "print the version",
+        {{"--version", "", "", "print the version"},
          [](Options& o, const std::string&) { o.version = true; return std::string(); }},
-        {"-h|--help", "", "", "this help",
+        {{"-h|--help", "", "", "this help"},
          [](Options& o, const std::string&) { o.help = true; return std::string(); }},
     };
     return t;
@@ -371,19 +366,19 @@ bool parse_options(int argc, char** argv, Options& opt, std::string& error)
             std::string name = has_eq ? a.substr(0, eq) : a;
             const OptionDef* def = nullptr;
             for (const auto& d : table())
-                if (matches(d.names, name))
+                if (matches(d.head.names, name))
                     def = &d;
             if (!def) {
                 error = "unknown option '" + name + "' (see --help)";
                 return false;
             }
-            if (*def->arg) {
+            if (*def->head.arg) {
                 if (has_eq)
                     value = a.substr(eq + 1);
                 else if (i + 1 < argc)
                     value = argv[++i];
                 else {
-                    error = name + " needs an argument " + def->arg;
+                    error = name + " needs an argument " + def->head.arg;
                     return false;
                 }
             } else if (has_eq) {
@@ -462,19 +457,19 @@ std::string help_text()
           "  ssdo inspect FILE                     show how the AOVs of FILE are mapped\n\n"
           "options (default in brackets):\n";
     for (const auto& d : table()) {
-        std::string left = std::string("  ") + d.names;
+        std::string left = std::string("  ") + d.head.names;
         for (char& c : left)
             if (c == '|')
                 c = ' ';
-        if (*d.arg)
-            left += std::string(" ") + d.arg;
+        if (*d.head.arg)
+            left += std::string(" ") + d.head.arg;
         if (left.size() < 30)
             left.resize(30, ' ');
         else
             left += "  ";
-        os << left << d.help;
-        if (!d.def.empty())
-            os << " [" << d.def << "]";
+        os << left << d.head.help;
+        if (!d.head.def.empty())
+            os << " [" << d.head.def << "]";
         os << "\n";
     }
     os << "\nexit codes: 0 done, 1 failed, 2 usage error\n";

@@ -61,18 +61,21 @@ inline const char* value_kind(const Value& v)
     }
 }
 
-/// The keys apply_setting() knows (CLI spellings first, then the struct field names).
+/// The keys apply_setting() knows: the library's option table's rows the hosts take
+/// (options.h: the CLI's spellings), then aliases (ssdo::Settings field names, and
+/// fallback_hfov for fov).
 inline const std::vector<std::string>& setting_keys()
 {
-    static const std::vector<std::string> k = {
-        "radius", "samples", "interleave", "line", "blur", "blur_radius", "bias", "range_check", "sender_area",
-        "effects", "multibounce", "bent", "beauty_direct", "seed", "env", "env_color", "env_up", "env_rotate",
-        "preset", "aov", "fallback_hfov", "threads",
-        // colour management, visibility and further files, as the CLI's options
-        "colorconfig", "working_space", "aov_colorspace", "output_colorspace", "env_colorspace", "peel", "mesh",
-        "peel_thickness", "view", "layers_from",
-        // ssdo::Settings field names
-        "line_steps", "blur_depth_tolerance", "sender_mode", "bent_normals", "beauty_include_direct", "estimator"};
+    static const std::vector<std::string> k = [] {
+        std::vector<std::string> keys;
+        for (const ssdo::OptionInfo& o : ssdo::option_table())
+            if (o.hosts)
+                keys.push_back(o.key);
+        for (const char* alias : {"line_steps", "blur_depth_tolerance", "sender_mode", "bent_normals",
+                                  "beauty_include_direct", "fallback_hfov"})
+            keys.push_back(alias);
+        return keys;
+    }();
     return k;
 }
 
@@ -305,7 +308,7 @@ inline std::string apply_setting(RunOptions& o, const std::string& key, const Va
         return get_float(key, v, o.env_rotate);
     if (key == "preset")
         return get_string(key, v, o.read.preset);
-    if (key == "fallback_hfov") {
+    if (key == "fov" || key == "fallback_hfov") {
         double d = 0;
         if (auto e = get_number(key, v, d); !e.empty())
             return e;

@@ -4,12 +4,12 @@
 // __init__.py re-exports everything here and adds compute_imagebuf(), which needs
 // OpenImageIO's own Python module.
 //
-// Settings are keyword arguments spelled as the CLI spells its options (radius, samples,
-// interleave, line, blur, blur_radius, bias, range_check, sender_area, effects,
-// multibounce, bent, beauty_direct, seed, env, env_color, env_up, env_rotate, preset,
-// aov, threads, ...), or ssdo::Settings field names (line_steps, bent_normals, ...);
-// their defaults are ssdo::Settings{}'s, as the CLI's are. Failed calls (a Status that is
-// not ok) raise ssdo.Error (a RuntimeError) with the library's message.
+// Settings are keyword arguments spelled as the CLI spells its options: the rows of the
+// library's option table (options.h) the hosts take (radius, samples, ..., colorconfig,
+// working_space, peel, mesh, view, layers_from, ...), or ssdo::Settings field names
+// (line_steps, bent_normals, ...); their defaults are the table's, the CLI's. Failed
+// calls (a Status that is not ok) raise ssdo.Error (a RuntimeError) with the library's
+// message.
 //
 // Built on the public libssdo API only.
 
@@ -484,7 +484,7 @@ void def_settings(py::module_& m)
               static const std::vector<std::string> env_keys = {
                   "env", "env_color", "env_up", "env_rotate", "preset", "aov", "fallback_hfov", "threads",
                   "colorconfig", "working_space", "aov_colorspace", "output_colorspace", "env_colorspace",
-                  "peel", "mesh", "peel_thickness", "view", "layers_from"};
+                  "peel", "mesh", "peel_thickness", "view", "layers_from", "fov"};
               for (auto item : kw)
                   for (const auto& k : env_keys)
                       if (item.first.cast<std::string>() == k)
@@ -634,8 +634,38 @@ void def_camera(py::module_& m)
 
 }
 
+// The library's option table (options.h), and one setting applied to fresh options
+// ("" or the error): what the tests hold the keywords to.
+py::list options_list()
+{
+    py::list out;
+    for (const ssdo::OptionInfo& o : ssdo::option_table()) {
+        py::dict d;
+        d["key"] = o.key, d["cli"] = o.cli, d["arg"] = o.arg, d["default"] = o.value, d["range"] = o.range;
+        d["unit"] = o.unit, d["help"] = o.help, d["hosts"] = o.hosts, d["example"] = o.example;
+        out.append(d);
+    }
+    return out;
+}
+
+std::string check_setting(const std::string& key, const py::object& value)
+{
+    RunOptions o;
+    ssdo_plugin::Value v;
+    if (!ssdo_plugin::is_setting_key(key))
+        return ssdo_plugin::apply_setting(o, key, false);
+    if (!to_value(key, value, v))
+        return "";
+    return ssdo_plugin::apply_setting(o, key, v);
+}
+
 void def_functions(py::module_& m)
 {
+    m.def("options", &options_list,
+          "options() -> list of dicts: the library's table of a run's options (key, cli, arg, default, range, "
+          "unit, help, hosts, example); the rows with hosts=True are this module's keywords.");
+    m.def("check_setting", &check_setting, py::arg("key"), py::arg("value"),
+          "check_setting(key, value) -> str: '' when the keyword takes the value, else the error.");
     m.def("process_file", &process_file, py::arg("in_path"), py::arg("out_path"),
           "process_file(in_path, out_path, **settings) -> dict\n\n"
           "What `ssdo IN.exr -o OUT.exr` does: read the AOVs, estimate, write OUT.exr atomically (part 'ssdo' "

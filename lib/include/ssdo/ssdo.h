@@ -11,6 +11,7 @@
 #include <ssdo/env.h>
 #include <ssdo/frame.h>
 #include <ssdo/io.h>
+#include <ssdo/options.h>
 #include <ssdo/peel.h>
 #include <ssdo/pipeline.h>
 #include <ssdo/plan.h>

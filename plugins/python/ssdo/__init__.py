@@ -25,8 +25,10 @@ from ._ssdo import (  # noqa: F401  (re-exported)
     Error,
     Settings,
     __version__,
+    check_setting,
     compute,
     inspect,
+    options,
     process_file,
     process_image,
     version,
@@ -34,7 +36,8 @@ from ._ssdo import (  # noqa: F401  (re-exported)
 
 __all__ = [
     "EFFECT_AO", "EFFECT_ALL", "EFFECT_DIRECT", "EFFECT_INDIRECT", "Camera", "Error", "Settings",
-    "__version__", "compute", "compute_imagebuf", "inspect", "process_file", "process_image", "version",
+    "__version__", "check_setting", "compute", "compute_imagebuf", "inspect", "options", "process_file",
+    "process_image", "version",
 ]
 
 

@@ -351,6 +351,49 @@ print("ok")
         self.assertEqual(writes, [], "files opened for writing:\n" + "".join(writes))
 
 
+class TestOptionTable(unittest.TestCase):
+    """The keywords and the CLI's --help are held to the library's one option table."""
+
+    # Rows the hosts do not take as settings: process_file's writer keywords, and the
+    # CLI's own (a new row must be put in one of these or be taken by the hosts).
+    WRITER = {"half", "compression", "single_part", "in_place"}
+    CLI_ONLY = {"preview_layer", "preview_exposure", "ortho_width", "camera_matrix", "reference",
+                "reference_samples"}
+
+    @staticmethod
+    def example(row):
+        e = row["example"]
+        if row["key"] == "env_color":
+            return [float(x) for x in e.split(",")]
+        if row["key"] == "aov":
+            role, channels = e.split("=", 1)
+            return {role: channels}
+        try:
+            return float(e)
+        except ValueError:
+            return e
+
+    def test_every_option_is_in_help_with_its_default(self):
+        text = subprocess.run([CLI, "--help"], check=True, capture_output=True, text=True).stdout
+        rows = ssdo.options()
+        self.assertGreater(len(rows), 30)
+        for row in rows:
+            line = next((ln for ln in text.splitlines() if ln.split()[:1] == [row["cli"]]), None)
+            self.assertIsNotNone(line, f"{row['cli']} is not in --help")
+            if row["default"]:
+                self.assertTrue(line.endswith(f"[{row['default']}]"), line)
+
+    def test_every_host_row_is_a_keyword(self):
+        for row in ssdo.options():
+            key = row["key"]
+            if row["hosts"]:
+                self.assertEqual(ssdo.check_setting(key, self.example(row)), "", key)
+            else:
+                self.assertIn(key, self.WRITER | self.CLI_ONLY, f"{key}: neither a host keyword nor listed here")
+                self.assertIn("unknown setting", ssdo.check_setting(key, self.example(row)), key)
+        self.assertIn("unknown setting", ssdo.check_setting("radiuss", 1.0))
+
+
 class TestSettings(unittest.TestCase):
     def test_defaults_are_the_librarys(self):
         s = ssdo.Settings()
