@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "test_util.h"
 
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 
@@ -84,6 +86,50 @@ double rmse(const std::vector<float>& a, const std::vector<float>& b, int channe
 std::string data_path(const std::string& name)
 {
     return std::string(SSDO_TEST_DATA_DIR) + "/" + name;
+}
+
+bool same_bits(const std::vector<float>& a, const std::vector<float>& b)
+{
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
+}
+
+ssdo::AovImage aov_image_from_file(const std::string& path, const std::string& name)
+{
+    ssdo::AovImage img;
+    img.name = name;
+    auto in = OIIO::ImageInput::open(path);
+    EXPECT_TRUE(in) << OIIO::geterror();
+    for (int s = 0; in && in->seek_subimage(s, 0); ++s) {
+        const OIIO::ImageSpec& sp = in->spec();
+        ssdo::AovPart p;
+        p.name = sp.get_string_attribute("oiio:subimagename", sp.get_string_attribute("name"));
+        p.x = sp.x, p.y = sp.y, p.width = sp.width, p.height = sp.height;
+        p.full_x = sp.full_x, p.full_y = sp.full_y, p.full_width = sp.full_width, p.full_height = sp.full_height;
+        p.channels.assign(sp.channelnames.begin(), sp.channelnames.end());
+        for (const auto& a : sp.extra_attribs) {
+            ssdo::AovAttribute at;
+            at.name = a.name().string();
+            const size_t n = size_t(a.nvalues()) * a.type().numelements() * a.type().aggregate;
+            if (a.type() == OIIO::TypeString && a.nvalues() == 1) {
+                at.kind = ssdo::AovAttribute::Kind::String;
+                at.text = a.get_string();
+            } else if (a.type().basetype == OIIO::TypeDesc::FLOAT) {
+                at.kind = ssdo::AovAttribute::Kind::Float;
+                const float* f = static_cast<const float*>(a.data());
+                at.numbers.assign(f, f + n);
+            }
+            p.attributes.push_back(at);
+        }
+        const size_t npix = size_t(sp.width) * size_t(sp.height), nc = size_t(sp.nchannels);
+        std::vector<float> all(npix * nc);
+        EXPECT_TRUE(in->read_image(s, 0, 0, sp.nchannels, OIIO::TypeFloat, all.data())) << in->geterror();
+        p.planes.assign(nc, std::vector<float>(npix));
+        for (size_t i = 0; i < npix; ++i)
+            for (size_t c = 0; c < nc; ++c)
+                p.planes[c][i] = all[i * nc + c];
+        img.parts.push_back(std::move(p));
+    }
+    return img;
 }
 
 }  // namespace ssdo_test

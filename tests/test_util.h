@@ -2,6 +2,7 @@
 #pragma once
 // Shared helpers for the unit tests: a private temp directory per test, data paths.
 
+#include <ssdo/aov_image.h>
 #include <ssdo/frame.h>
 
 #include <cstdint>
@@ -36,5 +37,13 @@ double rmse(const std::vector<float>& a, const std::vector<float>& b, int channe
 
 /// Absolute path of a file in tests/data.
 std::string data_path(const std::string& name);
+
+/// Whether two float buffers hold the same bits (sizes included).
+bool same_bits(const std::vector<float>& a, const std::vector<float>& b);
+
+/// Every part and channel of `path` read with OIIO into an AovImage (strings, and float
+/// attributes such as worldToCamera), as a host holding the image in memory would build
+/// it; named `name`. Test failures on an unreadable file.
+ssdo::AovImage aov_image_from_file(const std::string& path, const std::string& name);
 
 }  // namespace ssdo_test

@@ -16,6 +16,7 @@
 #include "aov/presets.h"
 #include "aov/depth_rules.h"
 #include "exr/check.h"
+#include "exr/oiio_error.h"
 
 #include <OpenImageIO/deepdata.h>
 #include <OpenImageIO/imageio.h>
@@ -45,15 +46,7 @@ std::string lower(std::string s)
     return s;
 }
 
-std::string oiio_error(OIIO::ImageInput* in)
-{
-    std::string e = in ? in->geterror() : std::string();
-    if (e.empty())
-        e = OIIO::geterror();
-    while (!e.empty() && (e.back() == '\n' || e.back() == ' '))
-        e.pop_back();
-    return e.empty() ? std::string("unknown OpenImageIO error") : e;
-}
+using exr::oiio_error;
 
 // The suffixes of a lower-case name that start at its beginning or after a '.': the
 // name under any "<view layer>." prefix ("viewlayer.zback" → "viewlayer.zback", "zback").

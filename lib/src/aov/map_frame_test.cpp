@@ -6,7 +6,6 @@
 
 #include "test_util.h"
 
-#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -15,52 +14,12 @@
 
 namespace {
 
-// Every part of `path`, every channel, as plain data (strings; float and double
-// attributes such as worldToCamera).
 ssdo::AovImage image_from_file(const std::string& path)
 {
-    ssdo::AovImage img;
-    img.name = "<in memory>";
-    auto in = OIIO::ImageInput::open(path);
-    EXPECT_TRUE(in) << OIIO::geterror();
-    for (int s = 0; in && in->seek_subimage(s, 0); ++s) {
-        const OIIO::ImageSpec& sp = in->spec();
-        ssdo::AovPart p;
-        p.name = sp.get_string_attribute("oiio:subimagename", sp.get_string_attribute("name"));
-        p.x = sp.x, p.y = sp.y, p.width = sp.width, p.height = sp.height;
-        p.full_x = sp.full_x, p.full_y = sp.full_y, p.full_width = sp.full_width, p.full_height = sp.full_height;
-        p.channels.assign(sp.channelnames.begin(), sp.channelnames.end());
-        for (const auto& a : sp.extra_attribs) {
-            ssdo::AovAttribute at;
-            at.name = a.name().string();
-            const size_t n = size_t(a.nvalues()) * a.type().numelements() * a.type().aggregate;
-            if (a.type() == OIIO::TypeString && a.nvalues() == 1) {
-                at.kind = ssdo::AovAttribute::Kind::String;
-                at.text = a.get_string();
-            } else if (a.type().basetype == OIIO::TypeDesc::FLOAT) {
-                at.kind = ssdo::AovAttribute::Kind::Float;
-                const float* f = static_cast<const float*>(a.data());
-                at.numbers.assign(f, f + n);
-            }
-            p.attributes.push_back(at);
-        }
-        std::vector<float> all(size_t(sp.width) * size_t(sp.height) * size_t(sp.nchannels));
-        EXPECT_TRUE(in->read_image(s, 0, 0, sp.nchannels, OIIO::TypeFloat, all.data())) << in->geterror();
-        p.planes.resize(size_t(sp.nchannels));
-        for (size_t c = 0; c < p.planes.size(); ++c) {
-            p.planes[c].resize(size_t(sp.width) * size_t(sp.height));
-            for (size_t i = 0; i < p.planes[c].size(); ++i)
-                p.planes[c][i] = all[i * size_t(sp.nchannels) + c];
-        }
-        img.parts.push_back(std::move(p));
-    }
-    return img;
+    return ssdo_test::aov_image_from_file(path, "<in memory>");
 }
 
-bool same_bits(const std::vector<float>& a, const std::vector<float>& b)
-{
-    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
-}
+using ssdo_test::same_bits;
 
 TEST(MapFrame, EqualsReadFrameOnTheCyclesFixture)
 {

@@ -107,7 +107,8 @@ std::vector<Pattern> scalar(std::initializer_list<const char*> names)
 }
 
 // The table. Every entry says what the renderer's documentation says about names, spaces,
-// encodings and sky values; docs/conventions.md carries the same table for users.
+// encodings and sky values; docs/conventions.md carries the same table for users. One
+// function of ~175 lines because it is one table, an entry a renderer.
 std::vector<Preset> build_presets()
 {
     std::vector<Preset> v;

@@ -5,6 +5,7 @@
 
 #include "core/blocks.h"
 #include "exr/check.h"
+#include "exr/oiio_error.h"
 
 #include <OpenImageIO/imageio.h>
 
@@ -14,16 +15,6 @@
 namespace ssdo::exr {
 
 namespace {
-
-std::string oiio_error(OIIO::ImageInput* in)
-{
-    std::string e = in ? in->geterror() : std::string();
-    if (e.empty())
-        e = OIIO::geterror();
-    while (!e.empty() && (e.back() == '\n' || e.back() == ' '))
-        e.pop_back();
-    return e.empty() ? std::string("unknown OpenImageIO error") : e;
-}
 
 // One header attribute as plain data: strings (one value), and the numbers of integer,
 // float and double attributes (matrices, vectors and arrays flattened in storage order).

@@ -6,7 +6,6 @@
 
 #include "test_util.h"
 
-#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -15,47 +14,12 @@
 
 namespace {
 
-// The only part of `path`, every channel, its string and float attributes.
 ssdo::AovImage load(const std::string& path)
 {
-    ssdo::AovImage img;
-    img.name = path;
-    auto in = OIIO::ImageInput::open(path);
-    EXPECT_TRUE(in) << OIIO::geterror();
-    if (!in)
-        return img;
-    const OIIO::ImageSpec& sp = in->spec();
-    ssdo::AovPart p;
-    p.x = sp.x, p.y = sp.y, p.width = sp.width, p.height = sp.height;
-    p.full_x = sp.full_x, p.full_y = sp.full_y, p.full_width = sp.full_width, p.full_height = sp.full_height;
-    p.channels.assign(sp.channelnames.begin(), sp.channelnames.end());
-    for (const auto& a : sp.extra_attribs) {
-        ssdo::AovAttribute at;
-        at.name = a.name().string();
-        if (a.type() == OIIO::TypeString) {
-            at.kind = ssdo::AovAttribute::Kind::String, at.text = a.get_string();
-        } else if (a.type().basetype == OIIO::TypeDesc::FLOAT) {
-            at.kind = ssdo::AovAttribute::Kind::Float;
-            const float* f = static_cast<const float*>(a.data());
-            at.numbers.assign(f, f + a.type().numelements() * a.type().aggregate);
-        }
-        p.attributes.push_back(at);
-    }
-    const size_t n = size_t(sp.width) * size_t(sp.height), nc = size_t(sp.nchannels);
-    std::vector<float> all(n * nc);
-    EXPECT_TRUE(in->read_image(0, 0, 0, sp.nchannels, OIIO::TypeFloat, all.data()));
-    p.planes.assign(nc, std::vector<float>(n));
-    for (size_t i = 0; i < n; ++i)
-        for (size_t c = 0; c < nc; ++c)
-            p.planes[c][i] = all[i * nc + c];
-    img.parts.push_back(std::move(p));
-    return img;
+    return ssdo_test::aov_image_from_file(path, path);
 }
 
-bool same_bits(const std::vector<float>& a, const std::vector<float>& b)
-{
-    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
-}
+using ssdo_test::same_bits;
 
 TEST(RunFrame, FileAndMemoryGiveTheSameLayersAndMetadata)
 {
