@@ -587,8 +587,10 @@ for n in ("first", "layers", "view", "auto"):
     a, vis = load(n); e[n] = float(np.sqrt(np.mean((a - ref) ** 2))); print(n, round(e[n], 4), vis)
     assert vis.startswith({"first": "peel layers (first layer,", "layers": "peel layers (auto:", "view": "peel layers (auto:",
                            "auto": "depth buffer (auto:"}[n]), vis
-# Measured (whole image): depth buffer 0.071, first layer 0.0436, + Zback 0.0404, + Zback + view 0.0277.
-assert e["layers"] < e["first"] < e["auto"], e
+# Measured (whole image): first layer 0.045, + Zback 0.041, + Zback + view 0.026; the depth
+# buffer 0.036 with its thickness model (docs/thickness.md: 0.071 before it, when every
+# surface was r thick), which the peel of one layer does not use.
+assert e["layers"] < e["first"] and e["auto"] < e["first"], e
 assert e["view"] < 0.9 * e["layers"], e
 # The deep file's second sample is the Zback channel's depth: the same layer, the same bits.
 d, vis = load("deep_out")

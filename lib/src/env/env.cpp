@@ -3,7 +3,7 @@
 
 #include "env/env_table.h"
 #include "env/fast_atan2.h"
-#include "io/exr_check.h"
+#include "exr/check.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imageio.h>
@@ -151,12 +151,12 @@ Status Environment::from_pixels(int width, int height, std::vector<float> rgb, U
     return Status::OK();
 }
 
-Status Environment::load(const std::string& path, Up up, float rotate_degrees, Environment& out,
+Status Environment::load(Environment& out, const std::string& path, Up up, float rotate_degrees,
                          const ColorPipeline* color, const std::string& colorspace, const std::string& working_space)
 {
     try {
         // An environment EXR is checked like an AOV file before OpenEXR believes its header
-        // (io/exr_check.h): a lying attribute or window must not allocate gigabytes.
+        // (exr/check.h): a lying attribute or window must not allocate gigabytes.
         if (Status st = io::check_exr_headers(path, ReadOptions{}); !st)
             return Status::Error("environment map " + st.message());
         auto in = OIIO::ImageInput::open(path);

@@ -116,7 +116,7 @@ CyclesErrors cycles_errors(const std::string& file, const Environment& env)
 TEST(GroundTruth, CyclesFixture)
 {
     Environment env;
-    ASSERT_TRUE(Environment::load(ssdo_test::data_path("spheres_env.exr"), Environment::Up::Z, 0, env));
+    ASSERT_TRUE(Environment::load(env, ssdo_test::data_path("spheres_env.exr"), Environment::Up::Z, 0));
     const CyclesErrors e = cycles_errors("spheres.exr", env);
     // Bounds = measured at default settings (0.022, 0.045, 0.037) + ~30 %. Beyond the
     // screen-space errors above, Cycles' DiffDir has unbounded visibility (SSDO_direct only

@@ -166,7 +166,10 @@ TEST(SceneRender, DepthIsPlanarCameraDepthOfP)
             const float* n = &r.N[3 * i];
             EXPECT_NEAR(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1.0f, 1e-5f);
         }
-        EXPECT_GT(bg, 0u) << "every built-in view shows some background";
+        // stool, fence and room fill the frame on purpose (surfaces cut by the frame's
+        // edge: the border rule's scenes); the others show some sky.
+        if (name != "stool" && name != "fence" && name != "room")
+            EXPECT_GT(bg, 0u) << "the view shows some background";
     }
 }
 
