@@ -21,9 +21,10 @@
 // the slice form, eq. 4 the horizon search, eq. 5 the clamp to the normal hemisphere,
 // eq. 7 the inner integral, eq. 10 the multibounce fit (compute.h).
 #include "core/clamp.h"
+#include "core/derived.h"
 #include "core/guarded.h"
 #include "core/huge_pages.h"
-#include "estimate/compose.h"
+#include "core/compose.h"
 #include "estimate/horizon.h"
 #include "estimate/thickness.h"
 
@@ -431,21 +432,21 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
                false, 0, 0, 0, 0, 0, 0, {}};
     // The bent normal also aims the environment look-up of SSDO_direct under a map.
     cx.need_bent = want_bent || (want_direct && !env_constant);
-    cx.spp = s.samples_per_pixel();
-    cx.M = s.interleave;
+    const detail::Derived dv = detail::Derived::of(s, frame);  // core/derived.h
+    cx.spp = dv.spp;
+    cx.M = dv.M;
     cx.radius = s.radius;
     cx.search = s.radius;
     cx.search2 = cx.search * cx.search;
     cx.falloff_end = cx.search;
     cx.falloff_inv = kGtaoFalloff > 0 ? 1.0f / (kGtaoFalloff * s.radius) : 3.0e38f;
-    cx.bias_dist = s.bias * s.radius;
+    cx.bias_dist = dv.bias_dist;
     std::vector<float> thick;
-    detail::infer_thickness(thick, frame, s.thickness, s.range_check * s.radius, nthreads);
+    detail::infer_thickness(thick, frame, s.thickness, dv.range_dist, nthreads);
     cx.thick = thick.data();
-    cx.ortho = frame.camera.projection == Camera::Projection::Orthographic;
-    cx.fx = float(frame.camera.fx), cx.fy = float(frame.camera.fy);
-    cx.cx = float(frame.camera.cx - frame.origin_x), cx.cy = float(frame.camera.cy - frame.origin_y);
-    cx.width_f = float(frame.width), cx.height_f = float(frame.height);
+    cx.ortho = dv.ortho;
+    cx.fx = dv.fx, cx.fy = dv.fy, cx.cx = dv.cx, cx.cy = dv.cy;
+    cx.width_f = dv.width_f, cx.height_f = dv.height_f;
     if (!(cx.fx > 0 && cx.fy > 0))
         return Status::Error("compute_horizon: camera has no focal length");
 
@@ -490,11 +491,10 @@ Status compute_horizon_impl(Result& dst, const Frame& frame, const Environment& 
         tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)] = cnt;
     });
 
-    if (s.blur && (cx.M > 1 || s.blur_radius > 0)) {
-        int radius = s.blur_radius > 0 ? s.blur_radius : std::max(1, cx.M / 2);
+    if (dv.blur_radius > 0) {
         // One pass for both layers (the weights are the geometry's; each gets the bits
         // a blur of it alone gives; an empty bent layer is passed over).
-        geometry_blur({{&ao, 1}, {&bent, 3}}, frame, radius, s.blur_depth_tolerance, nthreads);
+        geometry_blur({{&ao, 1}, {&bent, 3}}, frame, dv.blur_radius, s.blur_depth_tolerance, nthreads);
     }
     // Per pixel, rows in parallel (the same bits on any count): AO clamped, the bent normal
     // renormalised after the blur, the direct light from both, then the multibounce fit,

@@ -6,11 +6,12 @@
 #include <ssdo/peel.h>
 
 #include "core/clamp.h"
+#include "core/derived.h"
 #include "core/guarded.h"
 #include "core/huge_pages.h"
 #include "core/parallel.h"
 #include "env/env_table.h"
-#include "estimate/compose.h"
+#include "core/compose.h"
 #include "estimate/horizon.h"
 #include "estimate/kernels.h"
 #include "estimate/sampling.h"
@@ -1218,18 +1219,16 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.want_bent = s.bent_normals;
     cx.env_constant = env.is_constant();
     env.mean(cx.env_mean);
-    cx.M = s.interleave;
-    cx.spp = s.samples_per_pixel();
-    cx.sender_area = s.effective_sender_area();
-    // One sample's solid angle, 2π/N, with N the directions of a whole interleave block:
-    // the blur merges the block, so that is the count each output pixel stands on.
-    cx.env_solid_angle = 2.0f * kPi / float(cx.spp * cx.M * cx.M);
-    cx.bias_dist = s.bias * s.radius;
-    cx.range_dist = s.range_check * s.radius;
-    cx.ortho = frame.camera.projection == Camera::Projection::Orthographic;
-    cx.fx = float(frame.camera.fx), cx.fy = float(frame.camera.fy);
-    cx.cx = float(frame.camera.cx - frame.origin_x), cx.cy = float(frame.camera.cy - frame.origin_y);
-    cx.width_f = float(frame.width), cx.height_f = float(frame.height);
+    const detail::Derived dv = detail::Derived::of(s, frame);  // core/derived.h
+    cx.M = dv.M;
+    cx.spp = dv.spp;
+    cx.sender_area = dv.sender_area;
+    cx.env_solid_angle = dv.env_solid_angle;
+    cx.bias_dist = dv.bias_dist;
+    cx.range_dist = dv.range_dist;
+    cx.ortho = dv.ortho;
+    cx.fx = dv.fx, cx.fy = dv.fy, cx.cx = dv.cx, cx.cy = dv.cy;
+    cx.width_f = dv.width_f, cx.height_f = dv.height_f;
     cx.rays = occluders ? &rays : nullptr;
     cx.wide = detail::wide_kernels_active();
     // The environment pre-filtered to that solid angle, as a table (env_table.h), and the
@@ -1297,7 +1296,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     TexelBuffer<SenderTexel> senders;
     std::vector<float> thick;  // the thickness model (thickness.h), folded into the texels
     if (!cx.rays) {
-        detail::infer_thickness(thick, frame, s.thickness, cx.range_dist, nthreads);
+        detail::infer_thickness(thick, frame, s.thickness, dv.range_dist, nthreads);
         texels.allocate(n);
         if (cx.want_indirect)
             senders.allocate(n);
@@ -1375,13 +1374,12 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
     cx.senders = nullptr;
     cx.texels = nullptr;
 
-    if (s.blur && (cx.M > 1 || s.blur_radius > 0)) {
-        int radius = s.blur_radius > 0 ? s.blur_radius : std::max(1, cx.M / 2);
+    if (dv.blur_radius > 0) {
         // One pass for every layer (the weights are the geometry's); a constant
         // environment's direct light is made from the blurred AO below.
         std::vector<float> no_layer;
-        geometry_blur({{&ao, 1}, {cx.env_constant ? &no_layer : &direct, 3}, {&indirect, 3}, {&bent, 3}}, frame, radius,
-                      s.blur_depth_tolerance, nthreads);
+        geometry_blur({{&ao, 1}, {cx.env_constant ? &no_layer : &direct, 3}, {&indirect, 3}, {&bent, 3}}, frame,
+                      dv.blur_radius, s.blur_depth_tolerance, nthreads);
     }
 
     // A constant environment's direct light is AO · L (the blur is linear, so blurring

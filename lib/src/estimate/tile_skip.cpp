@@ -56,6 +56,8 @@
 // footprint), and an all-background tile is not counted (there is nothing to skip).
 #include "estimate/tile_skip.h"
 
+#include "core/derived.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -91,16 +93,17 @@ void TileSkip::init(const Frame& frame, const Settings& s, const Environment& en
         return;
     want_direct_ = want_direct;
     env.mean(env_mean_);
-    const int spp = s.samples_per_pixel();
+    const Derived dv = Derived::of(s, frame);  // the estimate's own floats (core/derived.h)
+    const int spp = dv.spp;
     // estimate_pixel(): out.ao = float(open) * (1.0f / float(spp)) with open = spp.
     const float inv = 1.0f / float(spp);
     open_ao_ = float(spp) * inv;
     radius_ = double(s.radius);
-    bias_dist_ = double(s.bias * s.radius);          // Context::bias_dist, the same float
-    range_dist_ = double(s.range_check * s.radius);  // Context::range_dist
+    bias_dist_ = double(dv.bias_dist);
+    range_dist_ = double(dv.range_dist);
     cost_per_pixel_ = double(spp) * double(s.line_steps);
-    fx_ = double(float(frame.camera.fx)), fy_ = double(float(frame.camera.fy));
-    cx_ = double(float(frame.camera.cx - frame.origin_x)), cy_ = double(float(frame.camera.cy - frame.origin_y));
+    fx_ = double(dv.fx), fy_ = double(dv.fy);
+    cx_ = double(dv.cx), cy_ = double(dv.cy);
 
     // Per-tile statistics of the foreground (gather_band(); double, exact from the floats).
     tiles_x_ = (frame.width + tile - 1) / tile;

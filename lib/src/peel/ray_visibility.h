@@ -7,6 +7,8 @@
 #include <ssdo/peel.h>
 #include <ssdo/settings.h>
 
+#include "core/derived.h"
+
 #include <glm/glm.hpp>
 
 #include <algorithm>
@@ -33,12 +35,12 @@ struct RayVisibility {
     {
         occ = &o;
         frame = &f;
-        ortho = f.camera.projection == Camera::Projection::Orthographic;
-        fx = float(f.camera.fx), fy = float(f.camera.fy);
-        cx = float(f.camera.cx - f.origin_x), cy = float(f.camera.cy - f.origin_y);
-        width_f = float(f.width), height_f = float(f.height);
-        radius = s.radius;
-        bias_dist = s.bias * s.radius;
+        const Derived dv = Derived::of(s, f);  // core/derived.h
+        ortho = dv.ortho;
+        fx = dv.fx, fy = dv.fy, cx = dv.cx, cy = dv.cy;
+        width_f = dv.width_f, height_f = dv.height_f;
+        radius = dv.radius;
+        bias_dist = dv.bias_dist;
         inv_f = float(std::max(1.0 / f.camera.fx, 1.0 / f.camera.fy));
     }
 
