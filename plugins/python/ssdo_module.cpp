@@ -502,6 +502,8 @@ void def_settings(py::module_& m)
         .def_readwrite("bias", &ssdo::Settings::bias, "occlusion bias, fraction of the radius [0, 1]")
         .def_readwrite("range_check", &ssdo::Settings::range_check,
                        "occluders farther than range_check*radius in front do not occlude [0.1, 1e6]")
+        .def_readwrite("thickness", &ssdo::Settings::thickness,
+                       "how thick depth-buffer surfaces are, world units; 0 = auto (as wide as they look)")
         .def_property(
             "sender_mode",
             [](const ssdo::Settings& x) {

@@ -7,7 +7,7 @@
     out = ssdo.compute_imagebuf(OpenImageIO.ImageBuf("shot.exr"), radius=0.5)
 
 Settings are keyword arguments spelled as the CLI spells its options (radius, samples,
-interleave, line, blur, blur_radius, bias, range_check, sender_area, effects, multibounce,
+interleave, line, blur, blur_radius, bias, range_check, thickness, sender_area, effects, multibounce,
 bent, beauty_direct, seed, env, env_color, env_up, env_rotate, preset, aov, threads,
 colorconfig, working_space, aov_colorspace, output_colorspace, env_colorspace, peel, mesh,
 peel_thickness, view, layers_from) or as
