@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // ssdo_bench_file IN.exr [--runs N] [--env MAP.exr [--env-up y|z]] [--threads N] [--interleave M]
-//                 [--samples N] [--line K]
+//                 [--samples N] [--line K] [--thickness W]
 //
 // The phases of `ssdo IN.exr -o OUT.exr` on one real file, timed apart: read_frame(),
 // compute() for AO alone, AO + direct and all three effects (constant environment, and
@@ -78,7 +78,7 @@ void print(const char* key, const Timing& t)
 int usage()
 {
     std::fprintf(stderr, "usage: ssdo_bench_file IN.exr [--runs N] [--env MAP.exr [--env-up y|z]] [--threads N] "
-                         "[--interleave M] [--samples N] [--line K] [--out DIR]\n");
+                         "[--interleave M] [--samples N] [--line K] [--thickness W] [--out DIR]\n");
     return 2;
 }
 
@@ -90,6 +90,7 @@ int main(int argc, char** argv)
     int runs = 3, threads = 0;
     int interleave = ssdo::Settings{}.interleave;  // --interleave: the speed knob (README), else the default
     int samples = ssdo::Settings{}.samples, line = ssdo::Settings{}.line_steps;  // --samples, --line
+    float thickness = ssdo::Settings{}.thickness;                                 // --thickness (0 = auto)
     ssdo::Environment::Up up = ssdo::Environment::Up::Y;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
@@ -108,6 +109,8 @@ int main(int argc, char** argv)
             samples = std::atoi(next().c_str());
         else if (a == "--line")
             line = std::atoi(next().c_str());
+        else if (a == "--thickness")
+            thickness = float(std::atof(next().c_str()));
         else if (a == "--out")
             out_dir = next();
         else if (!a.empty() && a[0] == '-')
@@ -121,6 +124,7 @@ int main(int argc, char** argv)
     base.interleave = interleave;
     base.samples = samples;
     base.line_steps = line;
+    base.thickness = thickness;
     if (ssdo::Status st = base.validate(); !st) {
         std::fprintf(stderr, "ssdo_bench_file: %s\n", st.message().c_str());
         return 2;

@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -591,6 +592,13 @@ inline void store_pixel_index(std::int64_t* dst, F4 ok, F4 px, F4 py, int W)
     _mm_store_si128(reinterpret_cast<__m128i*>(dst + 2),
                     _mm_add_epi64(_mm_unpackhi_epi64(row02, row13), _mm_unpackhi_epi32(ix, zero)));
 }
+// Two texels' (d, th) as (d_a, th_a, d_b, th_b).
+inline __m128 dth_pairs(const DepthTexel* a, const DepthTexel* b)
+{
+    static_assert(offsetof(DepthTexel, th) == offsetof(DepthTexel, d) + sizeof(float), "d, th adjacent");
+    return _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(&a->d)),
+                        reinterpret_cast<const __m64*>(&b->d));
+}
 // The lanes' texels as (sz, nx, ny, nz), d and th vectors.
 inline void load_texels(const DepthTexel* const* t, F4& sz, F4& nx, F4& ny, F4& nz, F4& d, F4& th)
 {
@@ -598,8 +606,10 @@ inline void load_texels(const DepthTexel* const* t, F4& sz, F4& nx, F4& ny, F4& 
     __m128 r2 = _mm_loadu_ps(&t[2]->sz), r3 = _mm_loadu_ps(&t[3]->sz);
     _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
     sz = {r0}, nx = {r1}, ny = {r2}, nz = {r3};
-    d = {_mm_setr_ps(t[0]->d, t[1]->d, t[2]->d, t[3]->d)};
-    th = {_mm_setr_ps(t[0]->th, t[1]->th, t[2]->th, t[3]->th)};
+    // d and th are adjacent: one 8-byte load a texel, then the pairs deinterleaved.
+    const __m128 p01 = dth_pairs(t[0], t[1]), p23 = dth_pairs(t[2], t[3]);
+    d = {_mm_shuffle_ps(p01, p23, _MM_SHUFFLE(2, 0, 2, 0))};
+    th = {_mm_shuffle_ps(p01, p23, _MM_SHUFFLE(3, 1, 3, 1))};
 }
 #endif
 
@@ -649,8 +659,11 @@ SSDO_TARGET_AVX2 inline void load_texels(const DepthTexel* const* t, F8& sz, F8&
     nx = {_mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(3, 2, 3, 2))};
     ny = {_mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(1, 0, 1, 0))};
     nz = {_mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(3, 2, 3, 2))};
-    d = {_mm256_setr_ps(t[0]->d, t[1]->d, t[2]->d, t[3]->d, t[4]->d, t[5]->d, t[6]->d, t[7]->d)};
-    th = {_mm256_setr_ps(t[0]->th, t[1]->th, t[2]->th, t[3]->th, t[4]->th, t[5]->th, t[6]->th, t[7]->th)};
+    // (d, th) pairs as in the SSE2 form: lanes 0–3 low, 4–7 high.
+    const __m256 lo = _mm256_set_m128(dth_pairs(t[4], t[5]), dth_pairs(t[0], t[1]));
+    const __m256 hi = _mm256_set_m128(dth_pairs(t[6], t[7]), dth_pairs(t[2], t[3]));
+    d = {_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0))};
+    th = {_mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1))};
 }
 #endif
 

@@ -15,14 +15,23 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-// One row or column of the frame: pixel k is index base + k·stride.
+// One row or column of the frame: pixel k is index base + k·stride. z is the frame's
+// camera depth, NaN where the pixel is background (so "valid" is z == z).
 struct Line {
     const Frame& f;
+    const float* z;
     size_t base, stride;
     int count;
     size_t at(int k) const { return base + size_t(k) * stride; }
-    float depth(int k) const { return -f.position[3 * at(k) + 2]; }
-    bool valid(int k) const { return f.valid[at(k)] != 0; }
+    float depth(int k) const { return z[at(k)]; }
+    bool valid(int k) const { return z[at(k)] == z[at(k)]; }
+    float dist2(int a, int b) const
+    {
+        const float* pa = &f.position[3 * at(a)];
+        const float* pb = &f.position[3 * at(b)];
+        const float dx = pb[0] - pa[0], dy = pb[1] - pa[1], dz = pb[2] - pa[2];
+        return dx * dx + dy * dy + dz * dz;
+    }
 };
 
 // Neighbours a and b lie on one surface unless the depth jumps between them by more
@@ -45,7 +54,7 @@ inline bool continuous(float da, float db)
 template <class Out>
 void line_widths(const Line& L, float reach, Out&& out)
 {
-    const Frame& f = L.f;
+    const float reach2 = reach * reach;
     int k = 0;
     while (k < L.count) {
         if (!L.valid(k)) {
@@ -53,22 +62,27 @@ void line_widths(const Line& L, float reach, Out&& out)
             continue;
         }
         const int s = k;
-        while (k + 1 < L.count && L.valid(k + 1) && continuous(L.depth(k), L.depth(k + 1)))
+        float zk = L.depth(k);
+        while (k + 1 < L.count) {
+            const float zn = L.depth(k + 1);  // NaN (background) is never continuous
+            if (!continuous(zk, zn))
+                break;
+            zk = zn;
             ++k;
+        }
         const int e = k;
         // An end is a silhouette where the pixel beyond is background or farther; the
         // frame's edge and a nearer pixel (the surface goes on behind it) are unknown ends.
-        const bool closed_s = s > 0 && (!L.valid(s - 1) || L.depth(s - 1) > L.depth(s));
-        const bool closed_e = e + 1 < L.count && (!L.valid(e + 1) || L.depth(e + 1) > L.depth(e));
-        auto dist = [&](int a, int b) {
-            const float* pa = &f.position[3 * L.at(a)];
-            const float* pb = &f.position[3 * L.at(b)];
-            const float dx = pb[0] - pa[0], dy = pb[1] - pa[1], dz = pb[2] - pa[2];
-            return std::sqrt(dx * dx + dy * dy + dz * dz);
-        };
-        const float w = closed_s && closed_e ? dist(s, e) : kInf;
-        for (int j = s; j <= e; ++j)
-            out(L.at(j), w < kInf && dist(s, j) <= reach && dist(j, e) <= reach ? w : kInf);
+        const bool closed_s = s > 0 && !(L.depth(s - 1) <= L.depth(s));
+        const bool closed_e = e + 1 < L.count && !(L.depth(e + 1) <= L.depth(e));
+        if (!(closed_s && closed_e)) {
+            for (int j = s; j <= e; ++j)
+                out(L.at(j), kInf);
+        } else {
+            const float w = std::sqrt(L.dist2(s, e));
+            for (int j = s; j <= e; ++j)
+                out(L.at(j), L.dist2(s, j) <= reach2 && L.dist2(j, e) <= reach2 ? w : kInf);
+        }
         k = e + 1;
     }
 }
@@ -87,22 +101,32 @@ void infer_thickness(std::vector<float>& dst, const Frame& frame, float constant
         return;
     }
     const bool ortho = frame.camera.projection == Camera::Projection::Orthographic;
-    const float fx = float(frame.camera.fx), fy = float(frame.camera.fy);
+    const float inv_fx = float(1.0 / frame.camera.fx), inv_fy = float(1.0 / frame.camera.fy);
+    // The depths, packed (4 bytes a pixel instead of a position and a flag: the column
+    // pass strides through them).
+    std::vector<float> z(n);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    parallel_for(H, row_grain(W), nthreads, [&](int y0, int y1) {
+        for (size_t i = size_t(y0) * size_t(W); i < size_t(y1) * size_t(W); ++i)
+            z[i] = frame.valid[i] ? -frame.position[3 * i + 2] : nan;
+    });
     // A pixel's footprint on a surface facing the camera, along x and y.
-    auto footprint = [&](size_t i, float f) { return ortho ? 1.0f / f : -frame.position[3 * i + 2] / f; };
+    auto footprint = [&](size_t i, float inv_f) { return ortho ? inv_f : z[i] * inv_f; };
 
     // Rows: the row's width plus the pixel's footprint along x.
     parallel_for(H, row_grain(W), nthreads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
-            line_widths(Line{frame, size_t(y) * size_t(W), 1, W}, cap,
-                        [&](size_t i, float w) { dst[i] = w + footprint(i, fx); });
+            line_widths(Line{frame, z.data(), size_t(y) * size_t(W), 1, W}, cap,
+                        [&](size_t i, float w) { dst[i] = w + footprint(i, inv_fx); });
     });
     // Columns: the smaller of the two, clamped to [footprint, cap]. Each column is read
-    // and written by one job only.
-    parallel_for(W, std::max(1, row_grain(H)), nthreads, [&](int x0, int x1) {
-        for (int x = x0; x < x1; ++x)
-            line_widths(Line{frame, size_t(x), size_t(W), H}, cap, [&](size_t i, float w) {
-                const float fpx = footprint(i, fx), fpy = footprint(i, fy);
+    // and written by one job only; jobs take 16 adjacent columns (a cache line of z and
+    // dst a row), so that a column's strided walk finds the lines its neighbours loaded.
+    constexpr int kBlock = 16;
+    parallel_for((W + kBlock - 1) / kBlock, std::max(1, row_grain(H * kBlock)), nthreads, [&](int b0, int b1) {
+        for (int x = b0 * kBlock; x < std::min(W, b1 * kBlock); ++x)
+            line_widths(Line{frame, z.data(), size_t(x), size_t(W), H}, cap, [&](size_t i, float w) {
+                const float fpx = footprint(i, inv_fx), fpy = footprint(i, inv_fy);
                 const float t = std::min(dst[i], w + fpy);
                 dst[i] = std::min(cap, std::max(std::min(fpx, fpy), t));
             });
