@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace {
@@ -153,6 +154,73 @@ TEST(HardGeometry, OverscanAndCropDataWindows)
     }
 }
 
+// The known answer for a data window: the full frame's pixels. A pixel's estimate depends
+// only on the pixels its samples and its blur window reach, so wherever those lie inside
+// both windows, a crop's and an overscan's layers are the full frame's at the same display
+// pixel, bit for bit (sample pattern, projection and blur all in display coordinates).
+// The reach: the blur's half-width plus the largest projected radius r·f/(z − r) over the
+// frame's foreground, plus one pixel.
+TEST(HardGeometry, CropAndOverscanAreTheFullFramesPixels)
+{
+    ssdo_test::TempDir dir;
+    hard::SceneParams full;
+    full.W = 96, full.H = 72;
+    ssdo::Settings s;
+    s.radius = 0.35f;
+    const int blur = std::max(1, s.interleave / 2);
+    hard::Run rf;
+    {
+        const Aovs a = hard::render(full);
+        ASSERT_EQ(hard::write_exr(dir.file("full.exr"), a), "");
+        rf = hard::run_file(dir.file("full.exr"), hard::map_env(), s);
+        ASSERT_TRUE(rf.status) << rf.status.message();
+    }
+    double reach = 0;
+    for (size_t i = 0; i < rf.frame.pixels(); ++i)
+        if (rf.frame.valid[i]) {
+            const double z = -double(rf.frame.position[3 * i + 2]);
+            ASSERT_GT(z, 2 * s.radius);
+            reach = std::max(reach, s.radius * rf.frame.camera.fx / (z - s.radius));
+        }
+    const int margin = blur + int(std::ceil(reach)) + 1;
+    struct Window {
+        const char* name;
+        int x0, y0, w, h;
+    };
+    for (const Window& win : {Window{"overscan", -5, -3, full.W + 10, full.H + 6}, Window{"crop", 17, 11, 61, 47}}) {
+        SCOPED_TRACE(win.name);
+        hard::SceneParams sp = full;
+        sp.x0 = win.x0, sp.y0 = win.y0, sp.w = win.w, sp.h = win.h;
+        const Aovs a = hard::render(sp);
+        const std::string path = dir.file(std::string(win.name) + ".exr");
+        ASSERT_EQ(hard::write_exr(path, a), "");
+        hard::Run r = hard::run_file(path, hard::map_env(), s);
+        ASSERT_TRUE(r.status) << r.status.message();
+        ASSERT_EQ(r.frame.origin_x, win.x0);
+        ASSERT_EQ(r.frame.origin_y, win.y0);
+        // Display pixels at least `margin` inside both windows.
+        const int x0 = std::max(0, win.x0) + margin, x1 = std::min(full.W, win.x0 + win.w) - margin;
+        const int y0 = std::max(0, win.y0) + margin, y1 = std::min(full.H, win.y0 + win.h) - margin;
+        size_t compared = 0, occluded = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const size_t i = size_t(y) * size_t(full.W) + size_t(x);
+                const size_t j = size_t(y - win.y0) * size_t(win.w) + size_t(x - win.x0);
+                ASSERT_EQ(r.frame.valid[j], rf.frame.valid[i]) << x << "," << y;
+                ASSERT_EQ(r.result.ao[j], rf.result.ao[i]) << "SSAO at display pixel " << x << "," << y;
+                for (int c = 0; c < 3; ++c) {
+                    ASSERT_EQ(r.result.direct[3 * j + size_t(c)], rf.result.direct[3 * i + size_t(c)]) << x << "," << y;
+                    ASSERT_EQ(r.result.indirect[3 * j + size_t(c)], rf.result.indirect[3 * i + size_t(c)]) << x << "," << y;
+                }
+                ++compared;
+                occluded += rf.frame.valid[i] && rf.result.ao[i] < 0.9f;
+            }
+        RecordProperty(std::string("compared_") + win.name, int(compared));
+        EXPECT_GT(compared, 400u) << "margin " << margin;
+        EXPECT_GT(occluded, 20u) << "the compared pixels should include occluded ones";
+    }
+}
+
 // ---- storage ----------------------------------------------------------------------------
 
 // Half-float AOVs (positions quantised to 1/128 unit at depth 4..8 — 40 % of the bias —,
@@ -255,6 +323,39 @@ TEST(HardGeometry, OrthographicCamera)
     const double m = foreground_mean(r.result.ao, r.frame.valid);
     EXPECT_GT(m, 0.5);
     EXPECT_LT(m, 1.0);
+    // The depth buffer against its closed form: each foreground pixel's camera-space point
+    // is the true camera's world_to_camera times the rendered world point (to float
+    // precision: 1e-5 of the scene's size), and it projects orthographically onto its own
+    // pixel centre (u = cx + fx·x, v = cy − fy·y; 1e-3 px).
+    const ssdo::Mat4d& M = a.camera.world_to_camera;
+    size_t fg = 0;
+    for (size_t i = 0; i < a.pixels(); ++i) {
+        if (!a.hit[i])
+            continue;
+        ASSERT_TRUE(r.frame.valid[i]) << i;
+        ++fg;
+        const float* P = &a.P[3 * i];
+        for (int k = 0; k < 3; ++k) {
+            const double want = M[size_t(4 * k)] * P[0] + M[size_t(4 * k + 1)] * P[1] + M[size_t(4 * k + 2)] * P[2] +
+                                M[size_t(4 * k + 3)];
+            ASSERT_NEAR(r.frame.position[3 * i + size_t(k)], want, 1e-4) << "pixel " << i << " axis " << k;
+        }
+        const ssdo::Camera& c = r.frame.camera;
+        const double u = c.cx + c.fx * r.frame.position[3 * i], v = c.cy - c.fy * r.frame.position[3 * i + 1];
+        ASSERT_NEAR(u, double(i % size_t(a.w)) + 0.5, 1e-3) << "pixel " << i;
+        ASSERT_NEAR(v, double(i / size_t(a.w)) + 0.5, 1e-3) << "pixel " << i;
+    }
+    EXPECT_GT(fg, a.pixels() / 4);
+    // An open ground plane seen orthographically: nothing can occlude, SSAO exactly 1.
+    sp.sphere = sp.wall = false;
+    const Aovs g = hard::render(sp);
+    ASSERT_EQ(hard::write_exr(dir.file("og.exr"), g), "");
+    hard::Run rg = hard::run_file(dir.file("og.exr"), hard::constant_env());
+    ASSERT_TRUE(rg.status) << rg.status.message();
+    for (size_t i = 0; i < g.pixels(); ++i)
+        if (rg.frame.valid[i]) {
+            ASSERT_EQ(rg.result.ao[i], 1.0f) << "pixel " << i;
+        }
 }
 
 // ---- the bounce at its limits ------------------------------------------------------------

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <ostream>
@@ -352,8 +353,8 @@ TEST(HardNormals, BackFacingNormalsAreFlipped)
 
 // Grazing views: the camera 10 cm above an open ground plane 120 units across, looking
 // along it with a 9° field of view: N·V is 0.001 .. 0.07 over the image. An open plane must
-// stay open (no self-occlusion from the ill-conditioned depth reconstruction): mean SSAO
-// over the ground ≥ 0.95.
+// stay open (no self-occlusion from the ill-conditioned depth reconstruction): SSAO 1 at
+// every ground pixel.
 TEST(HardNormals, GrazingViewStaysOpen)
 {
     ssdo_test::TempDir dir;
@@ -370,7 +371,7 @@ TEST(HardNormals, GrazingViewStaysOpen)
     ASSERT_TRUE(r.status) << r.status.message();
     double sum = 0;
     size_t n = 0;
-    double min_ndotv = 1, max_ndotv = 0;
+    double min_ndotv = 1, max_ndotv = 0, min_ao = 1;
     for (size_t i = 0; i < a.pixels(); ++i) {
         if (!a.hit[i])
             continue;
@@ -379,11 +380,49 @@ TEST(HardNormals, GrazingViewStaysOpen)
         const double c = v[2] / std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
         min_ndotv = std::min(min_ndotv, c), max_ndotv = std::max(max_ndotv, c);
         sum += r.result.ao[i], ++n;
+        min_ao = std::min(min_ao, double(r.result.ao[i]));
     }
     ASSERT_GT(n, a.pixels() / 4);
     EXPECT_LT(min_ndotv, 0.005) << "the view is not grazing";
     EXPECT_LT(max_ndotv, 0.1) << "the view is not grazing";
-    EXPECT_GE(sum / double(n), 0.95) << "an open ground plane seen at grazing angles self-occludes";
+    // Exact, as on every open plane (the tangent-plane test reconstructs a plane exactly,
+    // grazing or not): measured min SSAO 1; 1e-6 allows the blur's float rounding only.
+    EXPECT_GE(min_ao, 1.0 - 1e-6) << "an open ground plane seen at grazing angles self-occludes (mean "
+                                   << sum / double(n) << ")";
+}
+
+// Colours out of their range, finite: the reader's rule (design.md) is that albedo lies in
+// [0, 1] and light is ≥ 0, so an albedo of −0.5 reads as 0 and one of 1.7 as 1, a direct
+// radiance of −2 as 0; values in range are kept to the bit. The beauty (albedo × light)
+// then never exceeds the light.
+TEST(HardColours, OutOfRangeFiniteColoursAreClampedOnRead)
+{
+    ssdo_test::TempDir dir;
+    Aovs a = hard::render({});
+    const float alb[4] = {-0.5f, 1.7f, 0.25f, 1.0f}, dir_in[4] = {-2.0f, 3.5f, 0.5f, -1e-3f};
+    const float alb_want[4] = {0.0f, 1.0f, 0.25f, 1.0f}, dir_want[4] = {0.0f, 3.5f, 0.5f, 0.0f};
+    for (size_t i = 0; i < a.pixels(); ++i)
+        for (int k = 0; k < 3; ++k) {
+            a.albedo[3 * i + size_t(k)] = alb[(i + size_t(k)) % 4];
+            a.direct[3 * i + size_t(k)] = dir_in[(i + size_t(k)) % 4];
+        }
+    ASSERT_EQ(hard::write_exr(dir.file("c.exr"), a), "");
+    hard::Run r = hard::run_file(dir.file("c.exr"), hard::constant_env());
+    ASSERT_TRUE(r.status) << r.status.message();
+    size_t fg = 0;
+    for (size_t i = 0; i < a.pixels(); ++i)
+        for (int k = 0; k < 3; ++k) {
+            const size_t j = 3 * i + size_t(k);
+            ASSERT_EQ(r.frame.albedo[j], alb_want[(i + size_t(k)) % 4]) << "albedo of pixel " << i;
+            ASSERT_EQ(r.frame.direct[j], dir_want[(i + size_t(k)) % 4]) << "direct of pixel " << i;
+            if (r.frame.valid[i]) {
+                ++fg;
+                const double light = r.result.direct[j] + r.result.indirect[j];
+                ASSERT_GE(r.result.beauty[j], 0.0f);
+                ASSERT_LE(r.result.beauty[j], light * (1 + 1e-6)) << "pixel " << i;
+            }
+        }
+    EXPECT_GT(fg, a.pixels() / 3);
 }
 
 }  // namespace

@@ -388,18 +388,210 @@ TEST(Estimate, WideKernelsGiveTheSameBits)
             }
 }
 
+// Jimenez et al. 2016, eq. 10 and fig. 9: the fit never darkens single-bounce AO (f ≥ x),
+// keeps the ends (f(0) = 0, f(1) = 1 up to the fit's rounding), brightens more with a
+// brighter albedo, and with ρ = 0 (nothing to bounce) stays within the fit's error of x.
+// Properties of the definition, not its constants.
 TEST(Estimate, MultibounceFitMatchesPaper)
 {
-    // Jimenez et al. 2016 eq. 10 at ρ = 0 reduces to the ρ-free cubic; f(1) = 1 for any ρ
-    // up to the fit's rounding, and f(x) ≥ x.
-    EXPECT_NEAR(multibounce_ao(1.0f, 0.0f), 1.0f, 1e-3f);
-    EXPECT_NEAR(multibounce_ao(1.0f, 1.0f), 1.0f, 2e-3f);
+    for (float rho : {0.0f, 0.3f, 0.6f, 0.9f, 1.0f}) {
+        EXPECT_EQ(multibounce_ao(0.0f, rho), 0.0f);
+        EXPECT_NEAR(multibounce_ao(1.0f, rho), 1.0f, 2e-3f) << rho;
+        for (float x = 0; x <= 1.0f; x += 0.0625f) {
+            EXPECT_GE(multibounce_ao(x, rho), x) << x << " " << rho;
+            EXPECT_LE(multibounce_ao(x, rho), 1.0f);
+            EXPECT_GE(multibounce_ao(x, std::min(1.0f, rho + 0.1f)), multibounce_ao(x, rho)) << x << " " << rho;
+        }
+    }
     for (float x = 0; x <= 1.0f; x += 0.125f)
-        for (float rho : {0.0f, 0.5f, 0.9f})
-            EXPECT_GE(multibounce_ao(x, rho), x);
-    float x = 0.5f, rho = 0.8f;
-    float a = 2.0404f * rho - 0.3324f, b = -4.7951f * rho + 0.6417f, c = 2.7552f * rho + 0.6903f;
-    EXPECT_FLOAT_EQ(multibounce_ao(x, rho), std::max(x, ((x * a + b) * x + c) * x));
+        EXPECT_NEAR(multibounce_ao(x, 0.0f), x, 0.05f) << x;
+    // Out of range inputs are clamped: ρ > 1 as 1, x outside [0, 1] to its end.
+    EXPECT_EQ(multibounce_ao(0.5f, 1.7f), multibounce_ao(0.5f, 1.0f));
+    EXPECT_EQ(multibounce_ao(1.5f, 0.5f), multibounce_ao(1.0f, 0.5f));
+}
+
+// --multibounce is applied by compute(): its SSAO is the fit of the plain SSAO at each
+// pixel's mean albedo, bit for bit (the fit runs after the blur and the clamp).
+TEST(Estimate, MultibounceIsAppliedByComputeWithTheMeanAlbedo)
+{
+    Frame f = corner_frame(0.0f, 64, 48);
+    for (size_t i = 0; i < f.pixels(); ++i)
+        f.albedo[3 * i] = 0.9f, f.albedo[3 * i + 1] = 0.5f, f.albedo[3 * i + 2] = 0.1f;
+    Settings s;
+    Result plain, mb;
+    ASSERT_TRUE(compute(plain, f, Environment::constant(1, 1, 1), s));
+    s.multibounce = true;
+    ASSERT_TRUE(compute(mb, f, Environment::constant(1, 1, 1), s));
+    size_t changed = 0;
+    for (size_t i = 0; i < f.pixels(); ++i) {
+        const float rho = (0.9f + 0.5f + 0.1f) / 3.0f;
+        ASSERT_EQ(mb.ao[i], f.valid[i] ? multibounce_ao(plain.ao[i], rho) : plain.ao[i]) << i;
+        changed += mb.ao[i] != plain.ao[i];
+    }
+    EXPECT_GT(changed, f.pixels() / 10) << "the corner's occluded pixels should brighten";
+}
+
+namespace {
+
+// A floor z = −D seen straight down, with a step: for x < 0 a platform top at height h
+// (z = −(D − h)). From above the step's side is edge-on (invisible). A floor point at
+// height 0 near the step sends samples Q (heights t·cos θ in [0, r]) under the platform's
+// pixels, whose tangent plane lies h − height(Q) in front of Q: the depth test calls Q
+// occluded iff bias·r < h − height(Q) < range_check·r (design.md, the depth test).
+Frame step_frame(double h, double D = 5.0, int W = 96, int H = 64)
+{
+    Plane floor{{0, 0, 1}, -D};
+    Plane top{{0, 0, 1}, -(D - h)};
+    top.clipped = true;
+    top.clip_n[0] = 1, top.clip_d = 0;  // x ≤ 0
+    return analytic_frame(W, H, 60, {top, floor});
+}
+
+double min_ao(const Frame& f, const Result& r)
+{
+    double m = 1;
+    for (size_t i = 0; i < f.pixels(); ++i)
+        if (f.valid[i])
+            m = std::min(m, double(r.ao[i]));
+    return m;
+}
+
+}  // namespace
+
+// The bias is the stated fraction of the radius: a step lower than bias·r never occludes
+// (SSAO exactly 1 everywhere: every Q is at most h < bias·r behind a surface), one a
+// little higher does (the floor at its foot darkens).
+TEST(Estimate, BiasIsTheStatedFraction)
+{
+    for (float bias : {0.02f, 0.1f}) {
+        Settings s;
+        s.radius = 0.5f;
+        s.bias = bias;
+        const double br = double(bias) * s.radius;
+        Result low, high;
+        Frame fl = step_frame(0.9 * br), fh = step_frame(4.0 * br);
+        ASSERT_TRUE(compute(low, fl, Environment::constant(1, 1, 1), s));
+        ASSERT_TRUE(compute(high, fh, Environment::constant(1, 1, 1), s));
+        EXPECT_EQ(min_ao(fl, low), 1.0) << "a step of 0.9 bias·r occluded; bias " << bias;
+        EXPECT_LT(min_ao(fh, high), 0.995) << "a step of 4 bias·r did not occlude; bias " << bias;
+    }
+}
+
+// The range check is the stated fraction of the radius: a step higher than
+// (range_check + 1)·r is too far in front of every Q (SSAO exactly 1), a step of half
+// range_check·r occludes.
+TEST(Estimate, RangeCheckIsTheStatedFraction)
+{
+    for (float range : {0.5f, 1.0f}) {
+        Settings s;
+        s.radius = 0.5f;
+        s.range_check = range;
+        Result far, near;
+        Frame ff = step_frame(1.1 * (range + 1.0) * s.radius), fn = step_frame(0.5 * range * s.radius);
+        ASSERT_TRUE(compute(far, ff, Environment::constant(1, 1, 1), s));
+        ASSERT_TRUE(compute(near, fn, Environment::constant(1, 1, 1), s));
+        EXPECT_EQ(min_ao(ff, far), 1.0) << "a step beyond the range check occluded; range " << range;
+        EXPECT_LT(min_ao(fn, near), 0.95) << "a step within the range check did not occlude; range " << range;
+    }
+}
+
+// SSDO_bent against its definition: the normalised mean of the open directions. On an
+// open floor every direction is open, and the cosine-weighted directions' mean is the
+// normal (their tangential parts cancel over a stratified set): the bent normal is the
+// normal to within the set's residual (measured at most 3.3° at the defaults; held to 5°). Beside a wall the
+// open directions lean away from it: the bent normal tilts towards the camera (+z).
+TEST(Estimate, BentNormalIsTheMeanOpenDirection)
+{
+    Settings s;
+    s.bent_normals = true;
+    {
+        Frame f = open_floor(64, 48);
+        Result r;
+        ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
+        ASSERT_EQ(r.bent.size(), 3 * f.pixels());
+        for (size_t i = 0; i < f.pixels(); ++i)
+            if (f.valid[i]) {
+                const float* b = &r.bent[3 * i];
+                ASSERT_NEAR(std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]), 1.0f, 1e-5f);
+                ASSERT_GT(b[1], std::cos(5 * kPi / 180)) << "pixel " << i << ": " << b[0] << " " << b[1] << " " << b[2];
+            }
+    }
+    {
+        Frame f = corner_frame(0.0f, 160, 120);
+        Result r;
+        ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
+        // A floor point at h = 0.1 from the wall (r = 1): the open directions' mean, under
+        // Malley's method (the disk projection uniform; the wall blocks u > h/r towards
+        // it), leans away from the wall by atan(E[u; open] / E[cos θ; open]), here ~17°.
+        const double a = 0.1;
+        double su = 0, sz = 0;
+        const int n = 800;
+        for (int iy = 0; iy < n; ++iy)
+            for (int ix = 0; ix < n; ++ix) {
+                const double u = -1 + 2 * (ix + 0.5) / n, v = -1 + 2 * (iy + 0.5) / n;
+                if (u * u + v * v >= 1 || u > a)
+                    continue;
+                su += u, sz += std::sqrt(1 - u * u - v * v);
+            }
+        const double tilt = std::atan2(-su, sz);  // towards the camera (+z), away from the wall
+        const float p[3] = {0.0f, -2.0f, float(-6.0 + a)};
+        const size_t c = ssdo_test::pixel_of(f, p);
+        double got = 0;
+        int m = 0;
+        for (int dx = -4; dx <= 4; ++dx) {
+            const float* b = &r.bent[3 * (c + size_t(dx))];
+            got += std::atan2(double(b[2]), double(b[1]));
+            ++m;
+        }
+        got /= m;
+        EXPECT_NEAR(got, tilt, 6 * kPi / 180) << "expected tilt " << tilt * 180 / kPi << " deg";
+    }
+}
+
+// The constant-area bounce (--sender-area paper or a number) against its definition on the
+// lit wall: per occluded direction ω (hitting the wall at distance t ≤ r) the sender adds
+// A_s cos θ_r cos θ_s / (t² + A_s/π) · L, summed over the N directions and divided by π
+// (eq. 2 with the disk's d → 0 rule; ssdo.cpp add_bounce). Its expectation under the
+// cosine-weighted directions is integrated here by Malley's method on a fine grid.
+TEST(Estimate, ConstantAreaBounceMatchesItsDefinitionOnTheLitWall)
+{
+    const float L = 1.0f;
+    Frame f = corner_frame(L);
+    for (float area : {0.0f, 0.01f}) {
+        Settings s = precise();
+        s.sender_mode = area > 0 ? Settings::SenderArea::Fixed : Settings::SenderArea::Paper;
+        s.sender_area = area;
+        const double A = s.effective_sender_area(), N = s.samples_per_pixel();
+        Result r;
+        ASSERT_TRUE(compute(r, f, Environment::constant(0, 0, 0), s));
+        auto expected = [&](double h) {
+            const int n = 600;
+            double sum = 0;
+            for (int iy = 0; iy < n; ++iy)
+                for (int ix = 0; ix < n; ++ix) {
+                    const double u = -1 + 2 * (ix + 0.5) / n, v = -1 + 2 * (iy + 0.5) / n;  // u: towards the wall
+                    const double q = 1 - u * u - v * v;
+                    if (q <= 0 || u <= 0)
+                        continue;
+                    const double t = h / u;  // |ω| = 1: the wall is h away along u
+                    if (t > s.radius)
+                        continue;
+                    sum += A * std::sqrt(q) * u / (t * t + A / kPi);
+                }
+            // the disk's area is π, the grid cell's (2/n)²: E = sum·(2/n)²/π; N directions, / π.
+            return N * sum * (4.0 / (double(n) * n)) / kPi / kPi * L;
+        };
+        // From h = 0.25 on: nearer the wall the sender's distance is that of the first
+        // occluded step (up to r/16 past the hit), which the 1/d² term amplifies (at
+        // h = 0.1 the estimate is half the definition's value).
+        for (double h : {0.25, 0.5, 0.75}) {
+            auto [got, want] = ssdo_test::corner_mean_near(f, r.indirect, 3, h, expected);
+            // The same 0.03 as the auto mode's (LitWallBounceMatchesFormFactor), plus 10 %
+            // of the level (the line's discretisation of d).
+            EXPECT_NEAR(got, want, 0.03 + 0.1 * want) << "area " << A << " h = " << h;
+            EXPECT_GT(want, 0.02) << "area " << A << " h = " << h;
+        }
+    }
 }
 
 TEST(Estimate, RejectsBadSettingsAndFrames)

@@ -17,11 +17,14 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace {
@@ -216,13 +219,41 @@ TEST_F(ExrCheck, EveryKindOfValidFilePassesAndReads)
         ASSERT_TRUE(in);
         EXPECT_TRUE(in->seek_subimage(0, 2)) << "no MIP level 2";
     }
+    // Each file's frame against the uncompressed file's: the lossless compressions and
+    // layouts (tiles, MIP levels, long names) give the same frame bit for bit; the lossy
+    // ones within their precision, relative to each buffer's largest value (measured on
+    // this crop): PXR24 keeps 15 of float's 23 mantissa bits (1.4e-5; held to 3e-5), half
+    // 10 (1.7e-3, camera-space positions being differences of half world positions; 5e-3);
+    // B44 compresses half channels only (these are float: lossless); DWA is lossy on colour
+    // channels (8.5e-3 on the direct light; 2e-2).
+    ssdo::Frame want;
+    ASSERT_TRUE(ssdo::read_frame(want, files[0]));
+    auto max_rel = [](const std::vector<float>& a, const std::vector<float>& b) {
+        double m = 0, scale = 0;
+        for (size_t i = 0; i < a.size(); ++i)
+            m = std::max(m, double(std::fabs(a[i] - b[i]))), scale = std::max(scale, double(std::fabs(b[i])));
+        return scale > 0 ? m / scale : m;
+    };
     for (const std::string& f : files) {
         SCOPED_TRACE(f);
         EXPECT_TRUE(check_exr_headers(f, ro)) << check_exr_headers(f, ro).message();
         ssdo::Frame frame;
         const ssdo::Status s = ssdo::read_frame(frame, f);
-        EXPECT_TRUE(s) << s.message();
+        ASSERT_TRUE(s) << s.message();
         EXPECT_EQ(frame.width, 48);
+        const std::string name = f.substr(f.find_last_of('/') + 1);
+        const double tol = name == "c_pxr24.exr" ? 3e-5 : name == "half.exr" ? 5e-3 : name.rfind("c_dwa", 0) == 0 ? 2e-2 : 0;
+        ASSERT_EQ(frame.valid, want.valid);
+        for (const auto& [what, got, ref] : {std::tuple{"position", &frame.position, &want.position},
+                                             std::tuple{"normal", &frame.normal, &want.normal},
+                                             std::tuple{"albedo", &frame.albedo, &want.albedo},
+                                             std::tuple{"direct", &frame.direct, &want.direct}}) {
+            ASSERT_EQ(got->size(), ref->size()) << what;
+            if (tol == 0)
+                EXPECT_TRUE(std::memcmp(got->data(), ref->data(), got->size() * sizeof(float)) == 0) << what;
+            else
+                EXPECT_LE(max_rel(*got, *ref), tol) << what;
+        }
     }
 }
 
