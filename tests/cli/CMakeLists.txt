@@ -12,7 +12,13 @@ set(SSDO_CLI_CASES
   vray_and_depth_only_match_the_generic_ssao
   bad_files_fail_cleanly bad_frame_in_sequence_others_written
   explain_without_output_computes_nothing explain_with_output_records_plan effects_ao_ignores_a_corrupt_light_part
-  black_environment_still_writes_the_layers)
+  black_environment_still_writes_the_layers
+  estimator_options_change_the_result bent_values_match_their_definition env_orientation_options
+  threads_option_limits_the_workers half_output_is_the_float_output_rounded compression_options_keep_the_pixels
+  framepadding_names_the_frames parallel_frames_run_at_once in_place_overwrites_through_a_temp_file
+  env_colorspace_option colour_input_and_working_spaces preview_layer_and_exposure reference_samples_option
+  version_quiet_verbose skip_bad_frames_is_the_default
+  preset_and_ortho_width_options peel_thickness_makes_layers_solid)
 foreach(case ${SSDO_CLI_CASES})
   add_test(NAME cli.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.sh ${case} $<TARGET_FILE:ssdo_cli>)
