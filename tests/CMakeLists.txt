@@ -18,12 +18,14 @@ if(SSDO_BUILD_CLI)
 endif()
 
 # The consumer test: install this build into a scratch prefix, then configure and build
-# a tiny project with find_package(ssdo CONFIG) against it, and run it.
+# a tiny project with find_package(ssdo CONFIG) against it, and run it: it reads the
+# Cycles fixture, computes and writes through the installed package.
 add_test(NAME consumer_find_package
          COMMAND ${CMAKE_COMMAND}
                  -DSSDO_BUILD_DIR=${PROJECT_BINARY_DIR}
                  -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
+                 -DINPUT_EXR=${CMAKE_CURRENT_SOURCE_DIR}/data/spheres.exr
                  -DCMAKE_GENERATOR=${CMAKE_GENERATOR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600)

@@ -33,6 +33,10 @@ if(SSDO_BUILD_TESTS AND SSDO_BUILD_CLI)
                      ${SSDO_OIIO_FORMAT_NAME})
     set_tests_properties(plugin_oiio_recipe PROPERTIES TIMEOUT 300)
   else()
-    message(STATUS "ssdo: oiiotool or /usr/bin/python3 not found, the OIIO plugin test is not registered")
+    # A missing tool must not make the test vanish: it is registered, and fails saying why.
+    message(WARNING "ssdo: oiiotool or /usr/bin/python3 not found: plugin_oiio_recipe will fail "
+                    "(install the Debian packages openimageio-tools and python3-openimageio: scripts/setup.sh)")
+    add_test(NAME plugin_oiio_recipe
+             COMMAND sh -c "echo 'plugin_oiio_recipe: oiiotool or /usr/bin/python3 not found at configure time: install openimageio-tools and python3-openimageio (scripts/setup.sh), then reconfigure' >&2; exit 1")
   endif()
 endif()

@@ -10,7 +10,13 @@ if(Python3_FOUND)
   find_package(pybind11 2.6 CONFIG)
 endif()
 if(NOT Python3_FOUND OR NOT pybind11_FOUND)
-  message(STATUS "ssdo: Python 3 development files or pybind11 not found; the Python module is not built")
+  message(WARNING "ssdo: Python 3 development files or pybind11 not found; the Python module is not built "
+                  "and plugin_python will fail (install python3-dev and pybind11-dev: scripts/setup.sh)")
+  if(SSDO_BUILD_TESTS AND SSDO_BUILD_CLI)
+    # Registered anyway, failing with the reason: a missing package must not hide the test.
+    add_test(NAME plugin_python
+             COMMAND sh -c "echo 'plugin_python: the Python module was not built (Python 3 development files or pybind11 not found at configure time: install python3-dev and pybind11-dev, scripts/setup.sh, then reconfigure)' >&2; exit 1")
+  endif()
   return()
 endif()
 message(STATUS "ssdo: Python module for ${Python3_EXECUTABLE} (${Python3_VERSION}), pybind11 ${pybind11_VERSION}")

@@ -24,3 +24,8 @@ foreach(case ${SSDO_CLI_CASES})
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_tests.sh ${case} $<TARGET_FILE:ssdo_cli>)
   set_tests_properties(cli.${case} PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The cases check their outputs with Debian's /usr/bin/python3 and its OpenImageIO and numpy
+# modules: without them every case fails; this test says which package is missing.
+add_test(NAME cli.python_checks_available
+         COMMAND sh -c "/usr/bin/python3 -c 'import OpenImageIO, numpy' || { echo 'cli tests: /usr/bin/python3 with the OpenImageIO and numpy modules is needed: install python3-openimageio and python3-numpy (scripts/setup.sh)' >&2; exit 1; }; command -v oiiotool >/dev/null || { echo 'cli tests: oiiotool is needed (cli.inspect_cycles_fixture): install openimageio-tools' >&2; exit 1; }")
