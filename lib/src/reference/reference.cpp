@@ -6,12 +6,12 @@
 
 #include "core/guarded.h"
 #include "core/parallel.h"
-#include "estimate/sampling.h"
 #include "scene/ray_mesh.h"
 
 #include <glm/glm.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <exception>
 #include <limits>
 #include <new>
@@ -45,6 +45,52 @@ struct PixelSums {
     double bounce[3] = {0, 0, 0};
     glm::dvec3 bent{0.0};
 };
+
+// ---- the reference's own sampling ----------------------------------------------------------
+// Independent of the estimator's (estimate/sampling.h: Frisvad's float basis, Hammersley
+// sets with a toroidal shift, 24-bit hashes): a bug there cannot hide by being shared with
+// the ground truth it is measured against. Here, in double: a Gram–Schmidt basis, a
+// Fibonacci (golden-ratio rank-1) lattice with a per-pixel Cranley–Patterson shift from
+// SplitMix64, lifted to the cosine-weighted hemisphere.
+//
+// Measured against the estimator-style sampling it replaced (docs/reference_sampling.md):
+// the same mean SSAO over the built-in scenes within Monte-Carlo noise, and a per-pixel RMS
+// error 3-5 % lower at 256 rays.
+
+// SplitMix64 (Steele, Lea, Flood 2014): a 64-bit mix with full avalanche.
+inline std::uint64_t splitmix64(std::uint64_t x)
+{
+    x += 0x9e3779b97f4a7c15ull;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+    return x ^ (x >> 31);
+}
+
+// The top 53 bits of h as a double in [0, 1).
+inline double unit_double(std::uint64_t h) { return double(h >> 11) * (1.0 / 9007199254740992.0); }
+
+constexpr double kInvGolden = 0.61803398874989484820;  // (√5 − 1)/2
+
+// (a, b) ∈ [0, 1)² to a cosine-distributed direction about +z (Malley's method in polar
+// form: a uniform point of the unit disk at radius √a, angle 2πb, lifted to the
+// hemisphere). The lattice's a = (k + ½)/N + shift stratifies the elevation
+// (cos²θ = 1 − a) into N strata.
+inline glm::dvec3 polar_cosine(double a, double b)
+{
+    const double r = std::sqrt(a), phi = 2 * kPi * b;
+    return {r * std::cos(phi), r * std::sin(phi), std::sqrt(std::fmax(0.0, 1 - a))};
+}
+
+// A right-handed orthonormal frame (t, b, n) about unit n by Gram–Schmidt against the axis
+// least aligned with n.
+inline void gram_schmidt_frame(const glm::dvec3& n, glm::dvec3& t, glm::dvec3& b)
+{
+    const glm::dvec3 a = std::fabs(n.x) <= std::fabs(n.y) && std::fabs(n.x) <= std::fabs(n.z) ? glm::dvec3(1, 0, 0)
+                         : std::fabs(n.y) <= std::fabs(n.z)                                    ? glm::dvec3(0, 1, 0)
+                                                                                               : glm::dvec3(0, 0, 1);
+    t = glm::normalize(a - glm::dot(a, n) * n);
+    b = glm::cross(n, t);
+}
 
 // Scale-relative offset of a ray origin (float spacing grows with |p|).
 inline float ray_offset(const glm::vec3& p)
@@ -109,27 +155,29 @@ void trace_direction(const RefContext& cx, const glm::vec3& org, const glm::vec3
     }
 }
 
-// A Hammersley set per pixel: stratified directions, decorrelated between pixels by a
-// toroidal shift hashed from the display coordinates and the seed.
+// A Fibonacci lattice per pixel, decorrelated between pixels by a shift hashed from the
+// display coordinates and the seed.
 PixelSums trace_pixel(const RefContext& cx, int x, int y)
 {
     const Frame& f = cx.frame;
     const std::size_t i = std::size_t(y) * std::size_t(f.width) + std::size_t(x);
     const glm::vec3 p(f.position[3 * i], f.position[3 * i + 1], f.position[3 * i + 2]);
-    const glm::vec3 n = glm::normalize(glm::vec3(f.normal[3 * i], f.normal[3 * i + 1], f.normal[3 * i + 2]));
-    glm::vec3 t, b;
-    orthonormal_basis(n, t, b);
-    const glm::vec3 org = p + ray_offset(p) * n;
+    const glm::dvec3 n = glm::normalize(glm::dvec3(f.normal[3 * i], f.normal[3 * i + 1], f.normal[3 * i + 2]));
+    glm::dvec3 t, b;
+    gram_schmidt_frame(n, t, b);
+    const glm::vec3 nf(n);
+    const glm::vec3 org = p + ray_offset(p) * nf;
 
-    const std::uint32_t h = hash_combine(hash_combine(cx.seed ^ 0x5eed1234u, std::uint32_t(x + f.origin_x)),
-                                         std::uint32_t(y + f.origin_y));
-    const float shift1 = hash_to_unit(h), shift2 = hash_to_unit(hash_u32(h ^ 0x68bc21ebu));
+    const std::uint64_t h = splitmix64(splitmix64(splitmix64(std::uint64_t(cx.seed) ^ 0x7265666572656e63ull) ^
+                                                   std::uint64_t(std::int64_t(x) + f.origin_x)) ^
+                                        std::uint64_t(std::int64_t(y) + f.origin_y));
+    const double shift1 = unit_double(h), shift2 = unit_double(splitmix64(h));
     PixelSums sums;
     for (int k = 0; k < cx.samples; ++k) {
-        const float u1 = wrap_add((float(k) + 0.5f) / float(cx.samples), shift1);
-        const float u2 = wrap_add(radical_inverse2(std::uint32_t(k)), shift2);
-        const glm::vec3 l = cosine_hemisphere(u1, u2);
-        const glm::vec3 w = glm::normalize(l.x * t + l.y * b + l.z * n);
+        double a = (k + 0.5) / cx.samples + shift1, c = k * kInvGolden + shift2;
+        a -= std::floor(a), c -= std::floor(c);
+        const glm::dvec3 l = polar_cosine(a, c);
+        const glm::vec3 w(glm::normalize(l.x * t + l.y * b + l.z * n));
         trace_direction(cx, org, w, sums);
     }
     return sums;
