@@ -193,7 +193,7 @@ refuses_overwriting_input() {
   small_scene
   cp "$T/aovs.exr" "$T/keep.exr"
   ssdo_run "$T/aovs.exr" -o "$T/aovs.exr" -q 2>/dev/null; rc=$?
-  [ $rc -ne 0 ] || fail "overwriting the input was allowed"
+  [ $rc -eq 1 ] || fail "overwriting the input: expected exit 1, got $rc"
   cmp -s "$T/aovs.exr" "$T/keep.exr" || fail "input was modified"
 }
 
@@ -516,7 +516,7 @@ color_config_from_env_and_flag() {
   for f in o1 o2; do
     $PY -c "import sys, OpenImageIO as o; s=o.ImageInput.open(sys.argv[1]).spec(); assert s.get_string_attribute('ssdo/colorconfig').endswith('studio.ocio'), s.get_string_attribute('ssdo/colorconfig')" "$T/$f.exr" || fail "$f did not use the given config"
   done
-  OCIO="$T/missing.ocio" ssdo_run "$T/aovs.exr" -o "$T/o3.exr" -q 2>/dev/null; [ $? -ne 0 ] || fail "a missing \$OCIO config must fail"
+  OCIO="$T/missing.ocio" ssdo_run "$T/aovs.exr" -o "$T/o3.exr" -q 2>/dev/null; [ $? -eq 2 ] || fail "a missing \$OCIO config must be a usage error (exit 2)"
 }
 
 peel_and_reference_from_the_cli() {
