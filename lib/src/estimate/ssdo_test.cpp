@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 using namespace ssdo;
 using ssdo_test::analytic_frame;
@@ -149,17 +150,26 @@ TEST(Estimate, CornerAtDefaultsIsClose)
     }
 }
 
+// A constant environment's SSDO_direct against its closed form (eq. 1 with L constant:
+// L times the cosine-weighted visibility), per channel, on the corner: L·corner_ao(h), with
+// the tolerance of CornerMatchesClosedFormWithManySamples scaled by L. (That it equals the
+// map path's answer is Plan.ConstantEnvironmentShortcutEqualsFullPath.)
 TEST(Estimate, ConstantEnvironmentDirectIsAOTimesL)
 {
-    Frame f = corner_frame(0.0f, 64, 48);
+    Frame f = corner_frame(0.0f);
     Result r;
-    Settings s;
-    s.blur = false;
-    ASSERT_TRUE(compute(r, f, Environment::constant(0.3f, 0.6f, 0.9f), s));
-    for (size_t i = 0; i < f.pixels(); ++i) {
-        ASSERT_FLOAT_EQ(r.direct[3 * i + 0], r.ao[i] * 0.3f);
-        ASSERT_FLOAT_EQ(r.direct[3 * i + 2], r.ao[i] * 0.9f);
-    }
+    Settings s = precise();
+    const float L[3] = {0.3f, 0.6f, 0.9f};
+    ASSERT_TRUE(compute(r, f, Environment::constant(L[0], L[1], L[2]), s));
+    for (int c = 0; c < 3; ++c)
+        for (double h : {0.02, 0.25, 0.5, 0.8}) {
+            std::vector<float> channel(f.pixels());
+            for (size_t i = 0; i < f.pixels(); ++i)
+                channel[i] = r.direct[3 * i + size_t(c)];
+            auto [got, expected] = ssdo_test::corner_mean_near(
+                f, channel, 1, h, [&](double hh) { return L[c] * corner_ao(hh, s.radius); });
+            EXPECT_NEAR(got, expected, 0.03 * L[c]) << "channel " << c << " h = " << h;
+        }
 }
 
 TEST(Estimate, LitWallBounceMatchesFormFactor)
