@@ -5,7 +5,7 @@ A mutant is caught when a test fails (or the build fails: reported apart), survi
 every test passes, not applicable when its snippet is not in its file (the code moved on:
 update the mutant), equivalent when mutants.txt argues so (still built and run, to check).
 
-    tests/mutation/run.py [--dir DIR] [--only ID,ID] [--list] [--keep-going]
+    tests/mutation/run.py [--dir DIR] [--only ID,ID] [--list] [--no-baseline]
 
 DIR (default: $MUTATION_DIR or <repo>/build/mutation) holds the copy (src/), its build
 (src/build/) and the report (report.md, results.tsv). Builds go through ccache and `nice`.
@@ -67,6 +67,7 @@ def main():
     ap.add_argument("--dir", default=os.environ.get("MUTATION_DIR", os.path.join(REPO, "build", "mutation")))
     ap.add_argument("--only", default="")
     ap.add_argument("--list", action="store_true")
+    ap.add_argument("--no-baseline", action="store_true", help="skip the unmutated tree's test run")
     ap.add_argument("--mutants", default=os.path.join(REPO, "tests", "mutation", "mutants.txt"))
     args = ap.parse_args()
     mutants = parse(args.mutants)
@@ -97,7 +98,16 @@ def main():
         if os.path.exists(b) and open(a, "rb").read() == open(b, "rb").read():
             continue  # unchanged: keep its mtime (no rebuild)
         os.makedirs(os.path.dirname(b), exist_ok=True)
-        shutil.copy2(a, b)
+        shutil.copyfile(a, b)
+        shutil.copymode(a, b)
+    # The mutated files again, with a new mtime: an earlier run interrupted mid-mutant may
+    # have left their objects built from a mutant.
+    for rel in sorted({m["file"] for m in mutants}):
+        a, b = os.path.join(REPO, rel), os.path.join(src, rel)
+        if os.path.isfile(a):
+            shutil.copyfile(a, b)
+            now = time.time()
+            os.utime(b, (now, now))
     env = dict(os.environ)
     env.setdefault("CCACHE_DIR", "/work/.ccache")
     env.setdefault("CCACHE_BASEDIR", "/work")
@@ -138,6 +148,15 @@ def main():
                 return rc, " ".join(s[:2] if s[0] != "ctest" else s[:5])
         return 0, ""
 
+    if not args.no_baseline:
+        # The unmutated tree must pass, or every verdict below would be "caught".
+        base_log = os.path.join(logs, "baseline.log")
+        open(base_log, "w").close()
+        rc, how = run_tests(base_log, "")
+        if rc != 0:
+            sys.exit(f"the unmutated tree fails its tests ({how}): {base_log}")
+        print("baseline: every test passes", flush=True)
+
     rows = []
     for m in mutants:
         mid, rel = m["id"], m["file"]
@@ -166,7 +185,12 @@ def main():
                 if rc < 0 or rc >= 128:
                     how += f" (signal / code {rc})"
         finally:
-            shutil.copy2(orig_path, path)  # restored (a new mtime: the next build recompiles it)
+            # Restored with a new mtime (copy2 would keep the original's, older than the
+            # mutant's object file: the build would not notice, and the mutant would stay
+            # in every later run).
+            shutil.copyfile(orig_path, path)
+            now = time.time()
+            os.utime(path, (now, now))
         if verdict == "survived" and "equivalent" in m:
             verdict = "equivalent"
             how = m["equivalent"]
