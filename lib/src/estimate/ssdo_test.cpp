@@ -567,8 +567,11 @@ TEST(Estimate, ConstantAreaBounceMatchesItsDefinitionOnTheLitWall)
 {
     const float L = 1.0f;
     Frame f = corner_frame(L);
-    for (float area : {0.0f, 0.01f}) {
+    // The paper's A_s = π r²/N at N = 256 and at N = 64 (where A_s/π is a quarter of the
+    // nearest d², so the d → 0 rule's A_s/π shows), and a fixed A_s.
+    for (auto [area, samples] : {std::pair{0.0f, 256}, std::pair{0.0f, 64}, std::pair{0.01f, 256}}) {
         Settings s = precise();
+        s.samples = samples;
         s.sender_mode = area > 0 ? Settings::SenderArea::Fixed : Settings::SenderArea::Paper;
         s.sender_area = area;
         const double A = s.effective_sender_area(), N = s.samples_per_pixel();
@@ -601,6 +604,27 @@ TEST(Estimate, ConstantAreaBounceMatchesItsDefinitionOnTheLitWall)
             EXPECT_NEAR(got, want, 0.03 + 0.1 * want) << "area " << A << " h = " << h;
             EXPECT_GT(want, 0.02) << "area " << A << " h = " << h;
         }
+    }
+}
+
+// The blur's half-width: 0 means max(1, interleave / 2) (settings.h), bit for bit the
+// same as asking for it; another width is another result.
+TEST(Estimate, BlurRadiusDefaultIsHalfTheInterleave)
+{
+    Frame f = corner_frame(1.0f, 64, 48);
+    for (int M : {2, 4}) {
+        Settings s;
+        s.interleave = M;
+        s.samples = 8 * M * M;
+        Result def, half, other;
+        ASSERT_TRUE(compute(def, f, Environment::constant(1, 1, 1), s));
+        s.blur_radius = std::max(1, M / 2);
+        ASSERT_TRUE(compute(half, f, Environment::constant(1, 1, 1), s));
+        s.blur_radius = M;
+        ASSERT_TRUE(compute(other, f, Environment::constant(1, 1, 1), s));
+        EXPECT_EQ(def.ao, half.ao) << "M = " << M;
+        EXPECT_EQ(def.indirect, half.indirect) << "M = " << M;
+        EXPECT_NE(def.ao, other.ao) << "M = " << M << ": blur_radius = M gave the default's result";
     }
 }
 
