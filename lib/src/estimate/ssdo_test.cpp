@@ -5,6 +5,7 @@
 
 #include "analytic_scene.h"
 #include "estimate/kernels.h"
+#include "estimate/tile_skip.h"
 
 #include <gtest/gtest.h>
 
@@ -626,6 +627,36 @@ TEST(Estimate, BlurRadiusDefaultIsHalfTheInterleave)
         EXPECT_EQ(def.indirect, half.indirect) << "M = " << M;
         EXPECT_NE(def.ao, other.ao) << "M = " << M << ": blur_radius = M gave the default's result";
     }
+}
+
+// An open floor seen at grazing angles (the camera 0.1 above it, a 9° field of view: N·V
+// below 0.07 everywhere), with every tile sampled (an open plane's tiles are otherwise
+// skipped as provably open, and no depth test would run): the grazing branch of the
+// depth test (only which side of the tangent plane) must keep every point above the plane
+// open. SSAO exactly 1, the blur's rounding aside.
+TEST(Estimate, GrazingOpenPlaneIsOpenWithEveryTileSampled)
+{
+    Plane floor{{0, 1, 0}, -0.1};
+    Frame f = analytic_frame(96, 64, 9, {floor});
+    detail::set_tile_skip_enabled(false);
+    Result r;
+    Counters cnt;
+    const bool ok = bool(compute(r, f, Environment::constant(1, 1, 1), Settings{}, 0, &cnt));
+    detail::set_tile_skip_enabled(true);
+    ASSERT_TRUE(ok);
+    EXPECT_EQ(cnt.tiles_skipped, 0u);
+    size_t n = 0;
+    double max_nv = 0;
+    for (size_t i = 0; i < f.pixels(); ++i)
+        if (f.valid[i]) {
+            const float* p = &f.position[3 * i];
+            const double nv = 0.1 / std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + double(p[2]) * p[2]);
+            max_nv = std::max(max_nv, nv);
+            ++n;
+            ASSERT_NEAR(r.ao[i], 1.0f, 1e-6f) << "pixel " << i << ", N·V " << nv;
+        }
+    EXPECT_GT(n, f.pixels() / 3);
+    EXPECT_LT(max_nv, 0.1) << "the view is not grazing";
 }
 
 TEST(Estimate, RejectsBadSettingsAndFrames)
