@@ -4,6 +4,9 @@
 #include <ssdo/env.h>
 
 #include "env/env_table.h"
+#include "test_util.h"
+
+#include <OpenImageIO/imageio.h>
 
 #include <gtest/gtest.h>
 
@@ -249,4 +252,30 @@ TEST(Environment, CachedTableIsTheTableOfItsSolidAngle)
     std::thread t0(asker, 0), t1(asker, 1);
     t0.join(), t1.join();
     EXPECT_TRUE(ok[0] && ok[1]);
+}
+
+// An 8-bit map loaded without a colour pipeline is decoded with the sRGB EOTF (IEC
+// 61966-2-1): codes 10 (the linear segment, c/12.92) and 128 (the power segment).
+TEST(Environment, EightBitMapWithoutAPipelineIsSrgbDecoded)
+{
+    ssdo_test::TempDir dir;
+    const std::string path = dir.file("env.png");
+    {
+        std::vector<unsigned char> px(8 * 4 * 3);
+        for (size_t i = 0; i < px.size(); ++i)
+            px[i] = (i / 3) % 2 ? 128 : 10;  // alternate texels; each texel grey
+        auto out = OIIO::ImageOutput::create(path);
+        ASSERT_TRUE(out);
+        ASSERT_TRUE(out->open(path, OIIO::ImageSpec(8, 4, 3, OIIO::TypeDesc::UINT8)));
+        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+        out->close();
+    }
+    Environment env;
+    ASSERT_TRUE(Environment::load(path, Environment::Up::Y, 0, env));
+    const double c = 128.0 / 255.0, lo = 10.0 / 255.0;
+    const double mean = 0.5 * (std::pow((c + 0.055) / 1.055, 2.4) + lo / 12.92);
+    float m[3];
+    env.mean(m);  // every row alternates the two codes: the mean is theirs
+    EXPECT_NEAR(m[0], mean, 1e-5);
+    EXPECT_NEAR(m[2], mean, 1e-5);
 }
