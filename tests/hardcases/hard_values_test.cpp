@@ -426,3 +426,27 @@ TEST(HardColours, OutOfRangeFiniteColoursAreClampedOnRead)
 }
 
 }  // namespace
+
+namespace {
+// Sky by depth alone (design.md: depth 0, ≥ 1e10, inf or NaN is background): a camera
+// depth of exactly 1e10 — what Cycles writes, exact in float — is sky; the float just
+// below it and an ordinary depth are foreground, whatever the normal says.
+TEST(HardSky, CameraDepthOf1e10IsSkyJustBelowIsNot)
+{
+    ssdo::Frame f;
+    f.width = 4, f.height = 1;
+    f.camera = ssdo::Camera::perspective_fov(4, 1, 60, ssdo::mat4_identity());
+    const float below = std::nextafter(1e10f, 0.0f);
+    const float depth[4] = {1e10f, below, 5.0f, 2e10f};
+    for (int i = 0; i < 4; ++i) {
+        f.position.insert(f.position.end(), {0.0f, 0.0f, -depth[i]});
+        f.normal.insert(f.normal.end(), {0.0f, 0.0f, 1.0f});
+    }
+    f.valid.assign(4, 1);
+    f.classify_background(1);
+    EXPECT_EQ(int(f.valid[0]), 0) << "depth 1e10 must be sky";
+    EXPECT_EQ(int(f.valid[1]), 1) << "depth " << below << " is not sky";
+    EXPECT_EQ(int(f.valid[2]), 1);
+    EXPECT_EQ(int(f.valid[3]), 0);
+}
+}  // namespace
