@@ -181,6 +181,31 @@ TEST(Plan, BlackConstantEnvironmentSkipsDirect)
     EXPECT_EQ(shortcut.beauty, full.beauty);  // albedo × (0 + indirect) = albedo × indirect
 }
 
+// Only an environment black in every channel is known zero: one with any channel lit
+// (each channel alone, and a map) runs the direct light, and compute_planned() gives the
+// full path's bits.
+TEST(Plan, AnyLitChannelRunsTheDirectLight)
+{
+    Frame f = corner_frame(1.0f);
+    for (int c = 0; c < 3; ++c) {
+        float rgb[3] = {0, 0, 0};
+        rgb[c] = 0.7f;
+        const Environment env = Environment::constant(rgb[0], rgb[1], rgb[2]);
+        Plan plan;
+        ASSERT_TRUE(make_plan(plan, f, env, Settings{}));
+        EXPECT_TRUE(plan.effects & kEffectDirect) << "channel " << c;
+        EXPECT_EQ(plan.zero_effects, 0u) << "channel " << c;
+        Result planned, full;
+        ASSERT_TRUE(compute_planned(planned, plan, f, env, Settings{}));
+        ASSERT_TRUE(compute(full, f, env, Settings{}));
+        EXPECT_EQ(planned.direct, full.direct) << "channel " << c;
+        double lit = 0;
+        for (size_t i = 0; i < f.pixels(); ++i)
+            lit += planned.direct[3 * i + size_t(c)];
+        EXPECT_GT(lit, 0) << "channel " << c;
+    }
+}
+
 TEST(Plan, HorizonEstimatorsHaveNoBounce)
 {
     Frame f = corner_frame(1.0f);
