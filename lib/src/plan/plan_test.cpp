@@ -94,6 +94,10 @@ TEST(Plan, BackgroundIsNotEstimated)
     EXPECT_EQ(c.pixels_estimated, plan.pixels_foreground);
     EXPECT_EQ(c.samples, plan.estimated_samples);
     EXPECT_EQ(c.tiles_skipped, 0u);
+    // The depth tests: at most one per point on a line (the estimate: samples × K), fewer
+    // only by the points that fall off screen or behind the camera (here under a fifth).
+    EXPECT_LE(c.depth_tests, plan.estimated_depth_tests);
+    EXPECT_GT(c.depth_tests, plan.estimated_depth_tests * 4 / 5);
 }
 
 TEST(Plan, ZeroDirectLightBounceShortcutEqualsFullPath)
