@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <ssdo/compute.h>
 #include <ssdo/reference.h>
 
 #include "scene/test_scenes.h"
@@ -142,6 +143,29 @@ TEST(Reference, CornerMatchesClosedForm)
         if (p.frame.valid[i]) {
             ASSERT_EQ(r.direct[3 * i], r.ao[i]);
         }
+}
+
+// --multibounce in the reference, as compute() applies it: the fit of the plain SSAO at
+// each pixel's mean albedo, bit for bit (the same samples: the same seed).
+TEST(Reference, MultibounceIsTheFitOfThePlainSsao)
+{
+    Prepared p = prepare(corner_scene(false));
+    ssdo::Settings s;
+    s.radius = 2.0f;
+    const ssdo::Result plain = reference(p, ssdo::Environment::constant(1, 1, 1), s, 64);
+    s.multibounce = true;
+    const ssdo::Result mb = reference(p, ssdo::Environment::constant(1, 1, 1), s, 64);
+    std::size_t brighter = 0;
+    for (std::size_t i = 0; i < p.frame.pixels(); ++i) {
+        if (!p.frame.valid[i]) {
+            ASSERT_EQ(mb.ao[i], plain.ao[i]);
+            continue;
+        }
+        const float* a = &p.frame.albedo[3 * i];
+        ASSERT_EQ(mb.ao[i], ssdo::multibounce_ao(plain.ao[i], (a[0] + a[1] + a[2]) / 3.0f)) << "pixel " << i;
+        brighter += mb.ao[i] > plain.ao[i];
+    }
+    EXPECT_GT(brighter, 100u);
 }
 
 // The bounce in the corner: every occluded floor sample hits the sunlit wall, whose
