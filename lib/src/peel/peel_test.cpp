@@ -287,6 +287,29 @@ TEST(Peel, OrthographicCroppedPlaneIsExactlyOpen)
     EXPECT_NEAR(t, -f.position[3 * i + 2], 1e-5f);
 }
 
+// A depth discontinuity is not bridged: a platform 5 units in front of a floor (seen
+// straight down; the jump is 100 % of the depth) leaves a gap between the platform's edge
+// and the floor, so a ray from the floor that passes under the platform's edge is open
+// (with the edge bridged by a wall it would be blocked), while one straight up into the
+// platform is blocked.
+TEST(Peel, DepthJumpsAreNotBridged)
+{
+    Plane floor{{0, 0, 1}, -10.0};
+    Plane top{{0, 0, 1}, -5.0};
+    top.clipped = true;
+    top.clip_n[0] = 1, top.clip_d = 0;  // x ≤ 0
+    const Frame f = analytic_frame(96, 64, 60, {top, floor});
+    Occluders occ;
+    ASSERT_TRUE(build_occluders(occ, f, PeelInputs{}));
+    const float org[3] = {0.3f, 0.0f, -9.99f};
+    float under[3] = {-1.0f, 0.0f, 0.3f};
+    const float len = std::sqrt(under[0] * under[0] + under[2] * under[2]);
+    under[0] /= len, under[2] /= len;
+    EXPECT_FALSE(occ.occluded(org, under, 0.0f, 1.0f)) << "the gap under the platform's edge is bridged";
+    const float below_top[3] = {-0.5f, 0.0f, -9.99f}, up[3] = {0.0f, 0.0f, 1.0f};
+    EXPECT_TRUE(occ.occluded(below_top, up, 0.0f, 6.0f)) << "the platform does not occlude";
+}
+
 TEST(Peel, CornerMatchesClosedFormWithMesh)
 {
     const Frame f = corner_frame(0.0f);
