@@ -193,7 +193,7 @@ def main():
             os.utime(path, (now, now))
         if verdict == "survived" and "equivalent" in m:
             verdict = "equivalent"
-            how = m["equivalent"]
+            how = "argued below"
         dt = time.time() - t0
         rows.append((mid, verdict, how, dt))
         print(f"{mid}: {verdict} ({how}) {dt:.0f}s", flush=True)
@@ -219,6 +219,11 @@ def write_report(d, mutants, rows):
         f.write("| mutant | file | verdict | first failing step | s |\n|---|---|---|---|---|\n")
         for mid, v, how, dt in rows:
             f.write(f"| {mid} | {by[mid]['file']} | {v} | {how} | {dt:.0f} |\n")
+        eq = [mid for mid, v, _, _ in rows if v == "equivalent"]
+        if eq:
+            f.write("\n## Equivalent mutants\n\n")
+            for mid in eq:
+                f.write(f"- **{mid}** ({by[mid]['why']}): {by[mid]['equivalent']}\n")
 
 
 if __name__ == "__main__":
