@@ -223,7 +223,7 @@ def write_report(d, mutants, rows):
         if eq:
             f.write("\n## Equivalent mutants\n\n")
             for mid in eq:
-                f.write(f"- **{mid}** ({by[mid]['why']}): {by[mid]['equivalent']}\n")
+                f.write(f"- **{mid}** ({by[mid].get('why', '')}): {by[mid]['equivalent']}\n")
 
 
 if __name__ == "__main__":
