@@ -218,7 +218,8 @@ def write_report(d, mutants, rows):
     with open(os.path.join(d, "report.md"), "w") as f:
         f.write("| mutant | file | verdict | first failing step | s |\n|---|---|---|---|---|\n")
         for mid, v, how, dt in rows:
-            f.write(f"| {mid} | {by[mid]['file']} | {v} | {how} | {dt:.0f} |\n")
+            cell = how.replace("|", "\\|")  # a regex's alternatives, not table columns
+            f.write(f"| {mid} | {by[mid]['file']} | {v} | {cell} | {dt:.0f} |\n")
         eq = [mid for mid, v, _, _ in rows if v == "equivalent"]
         if eq:
             f.write("\n## Equivalent mutants\n\n")
