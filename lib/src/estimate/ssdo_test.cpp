@@ -5,12 +5,14 @@
 
 #include "analytic_scene.h"
 #include "estimate/kernels.h"
+#include "estimate/tile_skip.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 using namespace ssdo;
 using ssdo_test::analytic_frame;
@@ -149,17 +151,26 @@ TEST(Estimate, CornerAtDefaultsIsClose)
     }
 }
 
+// A constant environment's SSDO_direct against its closed form (eq. 1 with L constant:
+// L times the cosine-weighted visibility), per channel, on the corner: L·corner_ao(h), with
+// the tolerance of CornerMatchesClosedFormWithManySamples scaled by L. (That it equals the
+// map path's answer is Plan.ConstantEnvironmentShortcutEqualsFullPath.)
 TEST(Estimate, ConstantEnvironmentDirectIsAOTimesL)
 {
-    Frame f = corner_frame(0.0f, 64, 48);
+    Frame f = corner_frame(0.0f);
     Result r;
-    Settings s;
-    s.blur = false;
-    ASSERT_TRUE(compute(r, f, Environment::constant(0.3f, 0.6f, 0.9f), s));
-    for (size_t i = 0; i < f.pixels(); ++i) {
-        ASSERT_FLOAT_EQ(r.direct[3 * i + 0], r.ao[i] * 0.3f);
-        ASSERT_FLOAT_EQ(r.direct[3 * i + 2], r.ao[i] * 0.9f);
-    }
+    Settings s = precise();
+    const float L[3] = {0.3f, 0.6f, 0.9f};
+    ASSERT_TRUE(compute(r, f, Environment::constant(L[0], L[1], L[2]), s));
+    for (int c = 0; c < 3; ++c)
+        for (double h : {0.02, 0.25, 0.5, 0.8}) {
+            std::vector<float> channel(f.pixels());
+            for (size_t i = 0; i < f.pixels(); ++i)
+                channel[i] = r.direct[3 * i + size_t(c)];
+            auto [got, expected] = ssdo_test::corner_mean_near(
+                f, channel, 1, h, [&](double hh) { return L[c] * corner_ao(hh, s.radius); });
+            EXPECT_NEAR(got, expected, 0.03 * L[c]) << "channel " << c << " h = " << h;
+        }
 }
 
 TEST(Estimate, LitWallBounceMatchesFormFactor)
@@ -388,18 +399,264 @@ TEST(Estimate, WideKernelsGiveTheSameBits)
             }
 }
 
+// Jimenez et al. 2016, eq. 10 and fig. 9: the fit never darkens single-bounce AO (f ≥ x),
+// keeps the ends (f(0) = 0, f(1) = 1 up to the fit's rounding), brightens more with a
+// brighter albedo, and with ρ = 0 (nothing to bounce) stays within the fit's error of x.
+// Properties of the definition, not its constants.
 TEST(Estimate, MultibounceFitMatchesPaper)
 {
-    // Jimenez et al. 2016 eq. 10 at ρ = 0 reduces to the ρ-free cubic; f(1) = 1 for any ρ
-    // up to the fit's rounding, and f(x) ≥ x.
-    EXPECT_NEAR(multibounce_ao(1.0f, 0.0f), 1.0f, 1e-3f);
-    EXPECT_NEAR(multibounce_ao(1.0f, 1.0f), 1.0f, 2e-3f);
+    for (float rho : {0.0f, 0.3f, 0.6f, 0.9f, 1.0f}) {
+        EXPECT_EQ(multibounce_ao(0.0f, rho), 0.0f);
+        EXPECT_NEAR(multibounce_ao(1.0f, rho), 1.0f, 2e-3f) << rho;
+        for (float x = 0; x <= 1.0f; x += 0.0625f) {
+            EXPECT_GE(multibounce_ao(x, rho), x) << x << " " << rho;
+            EXPECT_LE(multibounce_ao(x, rho), 1.0f);
+            EXPECT_GE(multibounce_ao(x, std::min(1.0f, rho + 0.1f)), multibounce_ao(x, rho)) << x << " " << rho;
+        }
+    }
     for (float x = 0; x <= 1.0f; x += 0.125f)
-        for (float rho : {0.0f, 0.5f, 0.9f})
-            EXPECT_GE(multibounce_ao(x, rho), x);
-    float x = 0.5f, rho = 0.8f;
-    float a = 2.0404f * rho - 0.3324f, b = -4.7951f * rho + 0.6417f, c = 2.7552f * rho + 0.6903f;
-    EXPECT_FLOAT_EQ(multibounce_ao(x, rho), std::max(x, ((x * a + b) * x + c) * x));
+        EXPECT_NEAR(multibounce_ao(x, 0.0f), x, 0.05f) << x;
+    // Out of range inputs are clamped: ρ > 1 as 1, x outside [0, 1] to its end.
+    EXPECT_EQ(multibounce_ao(0.5f, 1.7f), multibounce_ao(0.5f, 1.0f));
+    EXPECT_EQ(multibounce_ao(1.5f, 0.5f), multibounce_ao(1.0f, 0.5f));
+}
+
+// --multibounce is applied by compute(): its SSAO is the fit of the plain SSAO at each
+// pixel's mean albedo, bit for bit (the fit runs after the blur and the clamp).
+TEST(Estimate, MultibounceIsAppliedByComputeWithTheMeanAlbedo)
+{
+    Frame f = corner_frame(0.0f, 64, 48);
+    for (size_t i = 0; i < f.pixels(); ++i)
+        f.albedo[3 * i] = 0.9f, f.albedo[3 * i + 1] = 0.5f, f.albedo[3 * i + 2] = 0.1f;
+    Settings s;
+    Result plain, mb;
+    ASSERT_TRUE(compute(plain, f, Environment::constant(1, 1, 1), s));
+    s.multibounce = true;
+    ASSERT_TRUE(compute(mb, f, Environment::constant(1, 1, 1), s));
+    size_t changed = 0;
+    for (size_t i = 0; i < f.pixels(); ++i) {
+        const float rho = (0.9f + 0.5f + 0.1f) / 3.0f;
+        ASSERT_EQ(mb.ao[i], f.valid[i] ? multibounce_ao(plain.ao[i], rho) : plain.ao[i]) << i;
+        changed += mb.ao[i] != plain.ao[i];
+    }
+    EXPECT_GT(changed, f.pixels() / 10) << "the corner's occluded pixels should brighten";
+}
+
+namespace {
+
+// A floor z = −D seen straight down, with a step: for x < 0 a platform top at height h
+// (z = −(D − h)). From above the step's side is edge-on (invisible). A floor point at
+// height 0 near the step sends samples Q (heights t·cos θ in [0, r]) under the platform's
+// pixels, whose tangent plane lies h − height(Q) in front of Q: the depth test calls Q
+// occluded iff bias·r < h − height(Q) < range_check·r (design.md, the depth test).
+Frame step_frame(double h, double D = 5.0, int W = 96, int H = 64)
+{
+    Plane floor{{0, 0, 1}, -D};
+    Plane top{{0, 0, 1}, -(D - h)};
+    top.clipped = true;
+    top.clip_n[0] = 1, top.clip_d = 0;  // x ≤ 0
+    return analytic_frame(W, H, 60, {top, floor});
+}
+
+double min_ao(const Frame& f, const Result& r)
+{
+    double m = 1;
+    for (size_t i = 0; i < f.pixels(); ++i)
+        if (f.valid[i])
+            m = std::min(m, double(r.ao[i]));
+    return m;
+}
+
+}  // namespace
+
+// The bias is the stated fraction of the radius: a step lower than bias·r never occludes
+// (SSAO exactly 1 everywhere: every Q is at most h < bias·r behind a surface), one a
+// little higher does (the floor at its foot darkens).
+TEST(Estimate, BiasIsTheStatedFraction)
+{
+    for (float bias : {0.02f, 0.1f}) {
+        Settings s;
+        s.radius = 0.5f;
+        s.bias = bias;
+        const double br = double(bias) * s.radius;
+        Result low, high;
+        Frame fl = step_frame(0.9 * br), fh = step_frame(4.0 * br);
+        ASSERT_TRUE(compute(low, fl, Environment::constant(1, 1, 1), s));
+        ASSERT_TRUE(compute(high, fh, Environment::constant(1, 1, 1), s));
+        EXPECT_EQ(min_ao(fl, low), 1.0) << "a step of 0.9 bias·r occluded; bias " << bias;
+        EXPECT_LT(min_ao(fh, high), 0.995) << "a step of 4 bias·r did not occlude; bias " << bias;
+    }
+}
+
+// The range check is the stated fraction of the radius: a step higher than
+// (range_check + 1)·r is too far in front of every Q (SSAO exactly 1), a step of half
+// range_check·r occludes.
+TEST(Estimate, RangeCheckIsTheStatedFraction)
+{
+    for (float range : {0.5f, 1.0f}) {
+        Settings s;
+        s.radius = 0.5f;
+        s.range_check = range;
+        Result far, near;
+        Frame ff = step_frame(1.1 * (range + 1.0) * s.radius), fn = step_frame(0.5 * range * s.radius);
+        ASSERT_TRUE(compute(far, ff, Environment::constant(1, 1, 1), s));
+        ASSERT_TRUE(compute(near, fn, Environment::constant(1, 1, 1), s));
+        EXPECT_EQ(min_ao(ff, far), 1.0) << "a step beyond the range check occluded; range " << range;
+        EXPECT_LT(min_ao(fn, near), 0.95) << "a step within the range check did not occlude; range " << range;
+    }
+}
+
+// SSDO_bent against its definition: the normalised mean of the open directions. On an
+// open floor every direction is open, and the cosine-weighted directions' mean is the
+// normal (their tangential parts cancel over a stratified set): the bent normal is the
+// normal to within the set's residual (measured at most 3.3° at the defaults; held to 5°). Beside a wall the
+// open directions lean away from it: the bent normal tilts towards the camera (+z).
+TEST(Estimate, BentNormalIsTheMeanOpenDirection)
+{
+    Settings s;
+    s.bent_normals = true;
+    {
+        Frame f = open_floor(64, 48);
+        Result r;
+        ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
+        ASSERT_EQ(r.bent.size(), 3 * f.pixels());
+        for (size_t i = 0; i < f.pixels(); ++i)
+            if (f.valid[i]) {
+                const float* b = &r.bent[3 * i];
+                ASSERT_NEAR(std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]), 1.0f, 1e-5f);
+                ASSERT_GT(b[1], std::cos(5 * kPi / 180)) << "pixel " << i << ": " << b[0] << " " << b[1] << " " << b[2];
+            }
+    }
+    {
+        Frame f = corner_frame(0.0f, 160, 120);
+        Result r;
+        ASSERT_TRUE(compute(r, f, Environment::constant(1, 1, 1), s));
+        // A floor point at h = 0.1 from the wall (r = 1): the open directions' mean, under
+        // Malley's method (the disk projection uniform; the wall blocks u > h/r towards
+        // it), leans away from the wall by atan(E[u; open] / E[cos θ; open]), here ~17°.
+        const double a = 0.1;
+        double su = 0, sz = 0;
+        const int n = 800;
+        for (int iy = 0; iy < n; ++iy)
+            for (int ix = 0; ix < n; ++ix) {
+                const double u = -1 + 2 * (ix + 0.5) / n, v = -1 + 2 * (iy + 0.5) / n;
+                if (u * u + v * v >= 1 || u > a)
+                    continue;
+                su += u, sz += std::sqrt(1 - u * u - v * v);
+            }
+        const double tilt = std::atan2(-su, sz);  // towards the camera (+z), away from the wall
+        const float p[3] = {0.0f, -2.0f, float(-6.0 + a)};
+        const size_t c = ssdo_test::pixel_of(f, p);
+        double got = 0;
+        int m = 0;
+        for (int dx = -4; dx <= 4; ++dx) {
+            const float* b = &r.bent[3 * (c + size_t(dx))];
+            got += std::atan2(double(b[2]), double(b[1]));
+            ++m;
+        }
+        got /= m;
+        EXPECT_NEAR(got, tilt, 6 * kPi / 180) << "expected tilt " << tilt * 180 / kPi << " deg";
+    }
+}
+
+// The constant-area bounce (--sender-area paper or a number) against its definition on the
+// lit wall: per occluded direction ω (hitting the wall at distance t ≤ r) the sender adds
+// A_s cos θ_r cos θ_s / (t² + A_s/π) · L, summed over the N directions and divided by π
+// (eq. 2 with the disk's d → 0 rule; ssdo.cpp add_bounce). Its expectation under the
+// cosine-weighted directions is integrated here by Malley's method on a fine grid.
+TEST(Estimate, ConstantAreaBounceMatchesItsDefinitionOnTheLitWall)
+{
+    const float L = 1.0f;
+    Frame f = corner_frame(L);
+    // The paper's A_s = π r²/N at N = 256 and at N = 64 (where A_s/π is a quarter of the
+    // nearest d², so the d → 0 rule's A_s/π shows), and a fixed A_s.
+    for (auto [area, samples] : {std::pair{0.0f, 256}, std::pair{0.0f, 64}, std::pair{0.01f, 256}}) {
+        Settings s = precise();
+        s.samples = samples;
+        s.sender_mode = area > 0 ? Settings::SenderArea::Fixed : Settings::SenderArea::Paper;
+        s.sender_area = area;
+        const double A = s.effective_sender_area(), N = s.samples_per_pixel();
+        Result r;
+        ASSERT_TRUE(compute(r, f, Environment::constant(0, 0, 0), s));
+        auto expected = [&](double h) {
+            const int n = 600;
+            double sum = 0;
+            for (int iy = 0; iy < n; ++iy)
+                for (int ix = 0; ix < n; ++ix) {
+                    const double u = -1 + 2 * (ix + 0.5) / n, v = -1 + 2 * (iy + 0.5) / n;  // u: towards the wall
+                    const double q = 1 - u * u - v * v;
+                    if (q <= 0 || u <= 0)
+                        continue;
+                    const double t = h / u;  // |ω| = 1: the wall is h away along u
+                    if (t > s.radius)
+                        continue;
+                    sum += A * std::sqrt(q) * u / (t * t + A / kPi);
+                }
+            // the disk's area is π, the grid cell's (2/n)²: E = sum·(2/n)²/π; N directions, / π.
+            return N * sum * (4.0 / (double(n) * n)) / kPi / kPi * L;
+        };
+        // From h = 0.25 on: nearer the wall the sender's distance is that of the first
+        // occluded step (up to r/16 past the hit), which the 1/d² term amplifies (at
+        // h = 0.1 the estimate is half the definition's value).
+        for (double h : {0.25, 0.5, 0.75}) {
+            auto [got, want] = ssdo_test::corner_mean_near(f, r.indirect, 3, h, expected);
+            // The same 0.03 as the auto mode's (LitWallBounceMatchesFormFactor), plus 10 %
+            // of the level (the line's discretisation of d).
+            EXPECT_NEAR(got, want, 0.03 + 0.1 * want) << "area " << A << " h = " << h;
+            EXPECT_GT(want, 0.02) << "area " << A << " h = " << h;
+        }
+    }
+}
+
+// The blur's half-width: 0 means max(1, interleave / 2) (settings.h), bit for bit the
+// same as asking for it; another width is another result.
+TEST(Estimate, BlurRadiusDefaultIsHalfTheInterleave)
+{
+    Frame f = corner_frame(1.0f, 64, 48);
+    for (int M : {2, 4}) {
+        Settings s;
+        s.interleave = M;
+        s.samples = 8 * M * M;
+        Result def, half, other;
+        ASSERT_TRUE(compute(def, f, Environment::constant(1, 1, 1), s));
+        s.blur_radius = std::max(1, M / 2);
+        ASSERT_TRUE(compute(half, f, Environment::constant(1, 1, 1), s));
+        s.blur_radius = M;
+        ASSERT_TRUE(compute(other, f, Environment::constant(1, 1, 1), s));
+        EXPECT_EQ(def.ao, half.ao) << "M = " << M;
+        EXPECT_EQ(def.indirect, half.indirect) << "M = " << M;
+        EXPECT_NE(def.ao, other.ao) << "M = " << M << ": blur_radius = M gave the default's result";
+    }
+}
+
+// An open floor seen at grazing angles (the camera 0.1 above it, a 9° field of view: N·V
+// below 0.07 everywhere), with every tile sampled (an open plane's tiles are otherwise
+// skipped as provably open, and no depth test would run): the grazing branch of the
+// depth test (only which side of the tangent plane) must keep every point above the plane
+// open. SSAO exactly 1, the blur's rounding aside.
+TEST(Estimate, GrazingOpenPlaneIsOpenWithEveryTileSampled)
+{
+    Plane floor{{0, 1, 0}, -0.1};
+    Frame f = analytic_frame(96, 64, 9, {floor});
+    detail::set_tile_skip_enabled(false);
+    Result r;
+    Counters cnt;
+    const bool ok = bool(compute(r, f, Environment::constant(1, 1, 1), Settings{}, 0, &cnt));
+    detail::set_tile_skip_enabled(true);
+    ASSERT_TRUE(ok);
+    EXPECT_EQ(cnt.tiles_skipped, 0u);
+    size_t n = 0;
+    double max_nv = 0;
+    for (size_t i = 0; i < f.pixels(); ++i)
+        if (f.valid[i]) {
+            const float* p = &f.position[3 * i];
+            const double nv = 0.1 / std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + double(p[2]) * p[2]);
+            max_nv = std::max(max_nv, nv);
+            ++n;
+            ASSERT_NEAR(r.ao[i], 1.0f, 1e-6f) << "pixel " << i << ", N·V " << nv;
+        }
+    EXPECT_GT(n, f.pixels() / 3);
+    EXPECT_LT(max_nv, 0.1) << "the view is not grazing";
 }
 
 TEST(Estimate, RejectsBadSettingsAndFrames)

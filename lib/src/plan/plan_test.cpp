@@ -94,6 +94,10 @@ TEST(Plan, BackgroundIsNotEstimated)
     EXPECT_EQ(c.pixels_estimated, plan.pixels_foreground);
     EXPECT_EQ(c.samples, plan.estimated_samples);
     EXPECT_EQ(c.tiles_skipped, 0u);
+    // The depth tests: at most one per point on a line (the estimate: samples × K), fewer
+    // only by the points that fall off screen or behind the camera (here under a fifth).
+    EXPECT_LE(c.depth_tests, plan.estimated_depth_tests);
+    EXPECT_GT(c.depth_tests, plan.estimated_depth_tests * 4 / 5);
 }
 
 TEST(Plan, ZeroDirectLightBounceShortcutEqualsFullPath)
@@ -179,6 +183,31 @@ TEST(Plan, BlackConstantEnvironmentSkipsDirect)
     EXPECT_EQ(shortcut.ao, full.ao);
     EXPECT_EQ(shortcut.indirect, full.indirect);
     EXPECT_EQ(shortcut.beauty, full.beauty);  // albedo × (0 + indirect) = albedo × indirect
+}
+
+// Only an environment black in every channel is known zero: one with any channel lit
+// (each channel alone, and a map) runs the direct light, and compute_planned() gives the
+// full path's bits.
+TEST(Plan, AnyLitChannelRunsTheDirectLight)
+{
+    Frame f = corner_frame(1.0f);
+    for (int c = 0; c < 3; ++c) {
+        float rgb[3] = {0, 0, 0};
+        rgb[c] = 0.7f;
+        const Environment env = Environment::constant(rgb[0], rgb[1], rgb[2]);
+        Plan plan;
+        ASSERT_TRUE(make_plan(plan, f, env, Settings{}));
+        EXPECT_TRUE(plan.effects & kEffectDirect) << "channel " << c;
+        EXPECT_EQ(plan.zero_effects, 0u) << "channel " << c;
+        Result planned, full;
+        ASSERT_TRUE(compute_planned(planned, plan, f, env, Settings{}));
+        ASSERT_TRUE(compute(full, f, env, Settings{}));
+        EXPECT_EQ(planned.direct, full.direct) << "channel " << c;
+        double lit = 0;
+        for (size_t i = 0; i < f.pixels(); ++i)
+            lit += planned.direct[3 * i + size_t(c)];
+        EXPECT_GT(lit, 0) << "channel " << c;
+    }
 }
 
 TEST(Plan, HorizonEstimatorsHaveNoBounce)
