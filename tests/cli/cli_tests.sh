@@ -792,6 +792,7 @@ bluroff --blur off
 blurradius --blur-radius 6
 bias --bias 0.4
 range --range-check 0.1
+thin --thickness 0.05
 paper --sender-area paper
 fixed --sender-area 0.0005
 seed --seed 7
@@ -811,6 +812,9 @@ m = lambda a: float(np.mean(a))
 assert m(A("radius")) > m(base) + 0.02, ("--radius", m(A("radius")), m(base))
 assert m(A("bias")) > m(base) + 0.005, ("--bias", m(A("bias")), m(base))
 assert m(A("range")) > m(base) + 0.005, ("--range-check", m(A("range")), m(base))
+# every surface 5 cm thick (auto takes cornell's walls and blocks to be r thick): less occlusion
+assert m(A("thin")) > m(base) + 0.005, ("--thickness", m(A("thin")), m(base))
+assert "thickness=0.05" in spec(f"{T}/thin.exr").get_string_attribute("ssdo/settings")
 for n in ("samples", "interleave", "line", "bluroff", "blurradius", "seed", "gtao", "bitmask"):
     assert not np.array_equal(A(n), base), n
 # the seed moves the noise, not the level

@@ -159,14 +159,15 @@ TEST(HardGeometry, OverscanAndCropDataWindows)
 // both windows, a crop's and an overscan's layers are the full frame's at the same display
 // pixel, bit for bit (sample pattern, projection and blur all in display coordinates).
 // The reach: the blur's half-width plus the largest projected radius r·f/(z − r) over the
-// frame's foreground, plus one pixel.
+// frame's foreground, plus the thickness model's reach (range_check·r projected the same
+// way), plus two pixels.
 TEST(HardGeometry, CropAndOverscanAreTheFullFramesPixels)
 {
     ssdo_test::TempDir dir;
     hard::SceneParams full;
     full.W = 96, full.H = 72;
     ssdo::Settings s;
-    s.radius = 0.35f;
+    s.radius = 0.2f;  // small enough that a 61×47 crop keeps > 400 pixels past the reach
     const int blur = std::max(1, s.interleave / 2);
     hard::Run rf;
     {
@@ -175,14 +176,18 @@ TEST(HardGeometry, CropAndOverscanAreTheFullFramesPixels)
         rf = hard::run_file(dir.file("full.exr"), hard::map_env(), s);
         ASSERT_TRUE(rf.status) << rf.status.message();
     }
-    double reach = 0;
+    double reach = 0, th_reach = 0;
     for (size_t i = 0; i < rf.frame.pixels(); ++i)
         if (rf.frame.valid[i]) {
             const double z = -double(rf.frame.position[3 * i + 2]);
             ASSERT_GT(z, 2 * s.radius);
             reach = std::max(reach, s.radius * rf.frame.camera.fx / (z - s.radius));
+            // A sampled texel's thickness (estimate/thickness.h) depends on the pixels
+            // within range_check·r of it along its row and column, and the one beyond.
+            const double cap = double(s.range_check) * s.radius;
+            th_reach = std::max(th_reach, cap * rf.frame.camera.fx / (z - cap));
         }
-    const int margin = blur + int(std::ceil(reach)) + 1;
+    const int margin = blur + int(std::ceil(reach)) + int(std::ceil(th_reach)) + 2;
     struct Window {
         const char* name;
         int x0, y0, w, h;
@@ -213,7 +218,7 @@ TEST(HardGeometry, CropAndOverscanAreTheFullFramesPixels)
                     ASSERT_EQ(r.result.indirect[3 * j + size_t(c)], rf.result.indirect[3 * i + size_t(c)]) << x << "," << y;
                 }
                 ++compared;
-                occluded += rf.frame.valid[i] && rf.result.ao[i] < 0.9f;
+                occluded += rf.frame.valid[i] && rf.result.ao[i] < 0.95f;
             }
         RecordProperty(std::string("compared_") + win.name, int(compared));
         EXPECT_GT(compared, 400u) << "margin " << margin;

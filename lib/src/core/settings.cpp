@@ -100,7 +100,12 @@ std::string Settings::to_string() const
        << " interleave=" << interleave << " line_steps=" << line_steps << " blur=" << (blur ? 1 : 0)
        << " blur_radius=" << blur_radius << " blur_depth_tolerance=" << blur_depth_tolerance
        << " bias=" << bias << " range_check=" << range_check
-       << " thickness=" << (thickness > 0 ? std::to_string(thickness) : std::string("auto")) << " sender_area="
+       << " thickness=";
+    if (thickness > 0)
+        os << thickness;
+    else
+        os << "auto";
+    os << " sender_area="
        << (sender_mode == SenderArea::Auto ? std::string("auto")
                                            : sender_mode == SenderArea::Paper ? std::string("paper")
                                                                               : std::to_string(sender_area))

@@ -271,7 +271,7 @@ TEST(Environment, EightBitMapWithoutAPipelineIsSrgbDecoded)
         out->close();
     }
     Environment env;
-    ASSERT_TRUE(Environment::load(path, Environment::Up::Y, 0, env));
+    ASSERT_TRUE(Environment::load(env, path, Environment::Up::Y, 0));
     const double c = 128.0 / 255.0, lo = 10.0 / 255.0;
     const double mean = 0.5 * (std::pow((c + 0.055) / 1.055, 2.4) + lo / 12.92);
     float m[3];
