@@ -7,7 +7,8 @@
 # only re-check packaging (the consumer find_package test), depend on timing that a 3x
 # slowdown changes (the killed-run resume test), or are accuracy sweeps with many samples
 # over code the shorter tests already run under the sanitizers (the pillars peel
-# comparison, the built-in scenes against Embree, the many-samples corner), and the benchmarks'
+# comparison, the built-in scenes against Embree, the many-samples corner, the thickness
+# model's plank and convergence sweeps: the other Thickness tests run its code), and the benchmarks'
 # smoke runs (their drivers are benchmarks, not built here). Any sanitizer
 # report fails the test it happens in: UBSan halts on the first error, ASan always does.
 # Leaks: LeakSanitizer runs, with suppressions only for one-time static allocations inside
@@ -32,5 +33,6 @@ unset LD_PRELOAD
 
 skip='^(consumer_find_package|cli\.killed_run_resumes_with_skip_existing|Peel\.PillarsLayersAndMeshAgainstReference'
 skip+='|GroundTruth\.BuiltinScenesAgainstEmbreeReference|Estimate\.CornerMatchesClosedFormWithManySamples'
+skip+='|Thickness\.ConvergesWithSamplesAndSteps|Thickness\.ThinPlankMatchesItsClosedForm'  # 60 s, 43 s here
 skip+='|bench\.accuracy_sweep_smoke|bench\.end_to_end_smoke)$'  # benchmark drivers, not built here
 ctest --test-dir "$B" --output-on-failure -j "$(nproc)" -E "$skip" --timeout 900 "$@"
