@@ -131,10 +131,6 @@ void infer_thickness(std::vector<float>& dst, const Frame& frame, float constant
                 dst[i] = std::min(cap, std::max(std::min(fpx, fpy), t));
             });
     });
-    // A non-finite footprint (a position at inf survived classification) is no thickness.
-    for (size_t i = 0; i < n; ++i)
-        if (!std::isfinite(dst[i]))
-            dst[i] = frame.valid[i] ? cap : 0.0f;
 }
 
 }  // namespace detail

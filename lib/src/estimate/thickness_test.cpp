@@ -37,22 +37,19 @@ Frame plank_frame(const PlankScene& sc, int W = 320, int H = 240)
     const size_t n = f.pixels();
     f.position.assign(3 * n, 0), f.normal.assign(3 * n, 0), f.albedo.assign(3 * n, 0.8f), f.direct.assign(3 * n, 0);
     f.valid.assign(n, 1);
-    const double zf = -6 + sc.gap + sc.w, zb = -6 + sc.gap;
+    const double zf = -6 + sc.gap + sc.w;  // the plank's front face
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
             float d[3];
             f.camera.ray_direction(float(x + 0.5), float(y + 0.5), d);
-            double t = -6.0 / d[2], nz = 1, nx = 0;  // the wall
-            const double tf = zf / d[2];            // the plank's front face
+            double t = -6.0 / d[2];      // the wall
+            const double tf = zf / d[2];  // the plank's front face
             if (std::fabs(tf * d[0]) <= 0.5 * sc.b)
                 t = tf;
             const size_t i = size_t(y) * size_t(W) + size_t(x);
-            const double nrm[3] = {nx, 0, nz};
-            for (int k = 0; k < 3; ++k) {
+            for (int k = 0; k < 3; ++k)
                 f.position[3 * i + size_t(k)] = float(t * d[k]);
-                f.normal[3 * i + size_t(k)] = float(nrm[k]);
-            }
-            (void)zb;
+            f.normal[3 * i + 2] = 1.0f;  // both face the camera (+z)
         }
     f.classify_background();
     return f;
@@ -146,9 +143,8 @@ TEST(Thickness, InferredFromWidth)
 
 TEST(Thickness, SameBitsOnAnyThreadCount)
 {
-    Frame f = ssdo_test::corner_frame(0.0f, 97, 61);
-    // A sphere in front of the corner for some thin-and-closed runs.
-    f = ssdo_test::analytic_frame(97, 61, 60, {{{0, 1, 0}, -2.0}, {{0, 0, 1}, -6.0}}, {{{0.5, -1.0, -4.5}, 0.4}});
+    // The corner with a sphere in front of it, for some thin-and-closed runs.
+    const Frame f = ssdo_test::analytic_frame(97, 61, 60, {{{0, 1, 0}, -2.0}, {{0, 0, 1}, -6.0}}, {{{0.5, -1.0, -4.5}, 0.4}});
     std::vector<float> a, b;
     detail::infer_thickness(a, f, 0.0f, 1.0f, 1);
     detail::infer_thickness(b, f, 0.0f, 1.0f, 3);
@@ -188,8 +184,9 @@ TEST(Thickness, ThinPlankMatchesItsClosedForm)
             // the 16 line steps' reach. The model before (every surface r thick) is off by
             // 0.02–0.12 here: the 30 cm gap behind the plank counted as solid.
             EXPECT_NEAR(got, want, 0.025) << "g = " << g;
-            if (g < 0.5)
+            if (g < 0.5) {
                 EXPECT_LT(was, want - 0.02) << "g = " << g;
+            }
             (void)want2;
         }
     }
