@@ -131,8 +131,10 @@ TEST(GroundTruth, CyclesFixture)
 // The thin-occluder fixture: 5 cm pickets 0.45 in front of a wall and a stool on 3 cm
 // legs, under a constant sky of 1, r = 1. SSAO only: its BSDF is Principled (Disney
 // diffuse, up to 1.53× a Lambertian surface's DiffDir, design.md), so its light passes
-// are not SSDO's. Bound 0.045 (issue 23's target; measured 0.040, where the model before
-// the thickness model measured 0.059 and rose to 0.138 with more samples and steps).
+// are not SSDO's. Bound 0.045 over the interior pixels (measured 0.040, where the model
+// before the thickness model measured 0.059 and rose to 0.138 with more samples and
+// steps). Issue 23's 0.045 is over every foreground pixel, silhouettes included: 0.052
+// there at the defaults, not yet met (docs/accuracy.md, "The two masks").
 TEST(GroundTruth, CyclesFenceFixture)
 {
     const CyclesErrors e = cycles_errors("fence.exr", Environment::constant(1, 1, 1));
