@@ -85,7 +85,6 @@ std::string parse_rgb(const std::string& s, float rgb[3])
 // command line parses them, and the job's own. A table, hence one function this long.
 const std::vector<OptionDef>& table()
 {
-    static const ssdo::Settings d;
     static const std::vector<OptionDef> t = {
         {{"-o|--output", "FILE", "", "output EXR (run), or the AOV EXR to write (scene)"},
          [](Options& o, const std::string& v) { o.output = v; return std::string(); }},
