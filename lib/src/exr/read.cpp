@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <mutex>
 
 namespace ssdo::exr {
 
@@ -54,6 +55,62 @@ std::string part_label(const AovPart& p, size_t index)
 
 }  // namespace
 
+namespace {
+
+// Whether OIIO 2.4.7's OpenEXR-core reader may read this part: a compression whose core
+// decoder gives the classic reader's bits (tested: exr/read_test.cpp; OpenEXR 3.1.5's core
+// B44 decodes some blocks differently and its DWA reader fails on chunks the classic one
+// reads), and chunks of at most 64 MiB decoded (16384 pixels × 32 lines × 128 bytes): the
+// core reader holds a decoded chunk per thread, so a header declaring a huge window over a
+// few bytes of data would make it allocate gigabytes before finding the data missing.
+bool core_reads(const OIIO::ImageSpec& s)
+{
+    if (s.deep || s.depth > 1)
+        return false;
+    const std::string c = s.get_string_attribute("compression", "none");
+    static const char* good[] = {"none", "rle", "zips", "zip", "piz", "pxr24"};
+    const bool known = std::any_of(std::begin(good), std::end(good), [&](const char* g) { return c == g; });
+    const std::int64_t lines = s.tile_width > 0 ? s.tile_height : c == "piz" || c == "pxr24" ? 32 : c == "zip" ? 16 : 1;
+    const std::int64_t width = s.tile_width > 0 ? s.tile_width : s.width;
+    return known && width * lines * std::int64_t(s.pixel_bytes()) <= (std::int64_t(1) << 26);
+}
+
+}  // namespace
+
+std::unique_ptr<OIIO::ImageInput> open_input(const std::string& path)
+{
+    // OIIO 2.4 picks its OpenEXR reader when an ImageInput is created, from the global
+    // attribute "openexr:core" (there is no per-file hint). The classic reader opens the
+    // file (headers only); when every part is one the core reader reads right
+    // (core_reads), the file is opened again with the attribute set for that creation
+    // only and put back, under a lock so that our own opens do not interleave (another
+    // thread of the host creating an EXR reader in that window gets the core reader too:
+    // the same pixels, read faster). The core reader decodes without OpenEXR 3.1's
+    // byte-by-byte frame-buffer copy: about a fifth less CPU for read_frame
+    // (docs/performance.md).
+    static std::mutex lock;
+    std::lock_guard<std::mutex> guard(lock);
+    int before = 0;
+    OIIO::getattribute("openexr:core", before);
+    OIIO::attribute("openexr:core", 0);
+    std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
+    bool core = in && std::string(in->format_name()) == "openexr";
+    for (int s = 0; core && s < 100000 && in->seek_subimage(s, 0); ++s)
+        core = core_reads(in->spec());
+    if (core) {
+        in->geterror();  // the failed seek past the last part
+        OIIO::attribute("openexr:core", 1);
+        if (std::unique_ptr<OIIO::ImageInput> c = OIIO::ImageInput::open(path))
+            in = std::move(c);
+        else
+            OIIO::geterror();  // the classic reader opened it: keep that one
+    }
+    if (in)
+        in->seek_subimage(0, 0);
+    OIIO::attribute("openexr:core", before);
+    return in;
+}
+
 std::vector<ChannelRun> channel_runs(const std::vector<std::vector<int>>& needed)
 {
     std::vector<ChannelRun> runs;
@@ -80,7 +137,7 @@ Status AovFile::open(AovImage& dst, const std::string& path, const ReadOptions& 
 {
     impl_->path = path;
     if (Status s = io::check_exr_headers(path, opt); !s) return s;  // before OpenEXR believes a size
-    impl_->in = OIIO::ImageInput::open(path);
+    impl_->in = open_input(path);
     OIIO::ImageInput* in = impl_->in.get();
     if (!in)
         return Status::Error(path + ": cannot open: " + oiio_error(nullptr));

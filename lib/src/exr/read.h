@@ -13,12 +13,22 @@
 
 #include <ssdo/io.h>
 
+#include <OpenImageIO/oiioversion.h>
+
 #include <cstddef>
 #include <memory>
 #include <string>
 #include <vector>
 
+namespace OIIO_NAMESPACE {
+class ImageInput;
+}
+
 namespace ssdo::exr {
+
+/// OpenImageIO's ImageInput for `path` (nullptr on failure: OIIO::geterror() says why),
+/// through OIIO's OpenEXR-core reader for an EXR file (bit-identical pixels, less CPU).
+std::unique_ptr<OIIO::ImageInput> open_input(const std::string& path);
 
 /// Channels [first, last) of one part, read in one call.
 struct ChannelRun {

@@ -27,6 +27,7 @@
 #include <OpenEXR/ImfPartType.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfTiledInputPart.h>
+#include <OpenEXR/ImfThreading.h>
 #include <OpenEXR/ImfTiledOutputPart.h>
 #include <OpenImageIO/imageio.h>
 
@@ -40,6 +41,8 @@
 #include <filesystem>
 #include <exception>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 #ifdef _WIN32
 #include <process.h>
@@ -450,6 +453,21 @@ Status copy_part(Imf::MultiPartOutputFile& out, int part, Imf::MultiPartInputFil
     return Status::OK();
 }
 
+// OpenEXR's thread pool, which compresses the result part's chunks, sized from OIIO's
+// "exr_threads" attribute (0: every core; -1: none) as OIIO's own OpenEXR writer and its
+// classic reader do when they open a file. Since read_frame opens files with OIIO's core
+// reader, which does not, nothing else may have sized it: an unsized pool writes serially.
+void size_exr_thread_pool()
+{
+    static std::mutex lock;
+    std::lock_guard<std::mutex> guard(lock);
+    int n = 0;
+    OIIO::getattribute("exr_threads", n);
+    n = n == 0 ? std::max(1, int(std::thread::hardware_concurrency())) : std::max(0, n);
+    if (Imf::globalThreadCount() != n)
+        Imf::setGlobalThreadCount(n);
+}
+
 Status write_parts(const std::string& out_path, const Result& result, const std::string& in_path,
                    const WriteOptions& opt)
 {
@@ -523,6 +541,7 @@ Status write_parts(const std::string& out_path, const Result& result, const std:
         headers.push_back(h);
     }
 
+    size_exr_thread_pool();
     TempFile tmp(temp_path_for(out_path));
     {
         Imf::MultiPartOutputFile out(tmp.path.c_str(), headers.data(), int(headers.size()));
