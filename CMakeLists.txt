@@ -48,6 +48,10 @@ ssdo_drop_missing_includes(OpenImageIO::OpenImageIO)
 ssdo_drop_missing_includes(OpenImageIO::OpenImageIO_Util)
 ssdo_drop_missing_includes(OpenColorIO::OpenColorIO)
 find_package(Threads REQUIRED)
+# libdeflate compresses the result part's ZIP chunks (lib/src/exr/zip_part.h); it has no
+# CMake config in Debian 12, only a pkg-config file.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 if(SSDO_WITH_EMBREE)
   find_package(embree 3 CONFIG REQUIRED)
 endif()

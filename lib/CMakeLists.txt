@@ -16,7 +16,7 @@ target_include_directories(ssdo
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ssdo
   PRIVATE $<BUILD_INTERFACE:ssdo_flags> OpenImageIO::OpenImageIO OpenEXR::OpenEXR OpenColorIO::OpenColorIO glm::glm
-          Threads::Threads)
+          Threads::Threads PkgConfig::LIBDEFLATE)
 if(SSDO_WITH_EMBREE)
   target_link_libraries(ssdo PRIVATE embree)
   target_compile_definitions(ssdo PRIVATE SSDO_WITH_EMBREE=1)

@@ -6,7 +6,7 @@
 set -euo pipefail
 PACKAGES=(
   cmake ninja-build g++ pkg-config
-  libopenimageio-dev openimageio-tools libopenexr-dev
+  libopenimageio-dev openimageio-tools libopenexr-dev libdeflate-dev
   libopencolorio-dev opencolorio-tools
   libembree-dev libglm-dev libtbb-dev
   libgtest-dev libbenchmark-dev

@@ -11,6 +11,7 @@
 #include "core/guarded.h"
 
 #include "exr/check.h"
+#include "exr/zip_part.h"
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -38,10 +39,12 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <exception>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #ifdef _WIN32
@@ -457,7 +460,7 @@ Status copy_part(Imf::MultiPartOutputFile& out, int part, Imf::MultiPartInputFil
 // "exr_threads" attribute (0: every core; -1: none) as OIIO's own OpenEXR writer and its
 // classic reader do when they open a file. Since read_frame opens files with OIIO's core
 // reader, which does not, nothing else may have sized it: an unsized pool writes serially.
-void size_exr_thread_pool()
+int size_exr_thread_pool()
 {
     static std::mutex lock;
     std::lock_guard<std::mutex> guard(lock);
@@ -466,7 +469,28 @@ void size_exr_thread_pool()
     n = n == 0 ? std::max(1, int(std::thread::hardware_concurrency())) : std::max(0, n);
     if (Imf::globalThreadCount() != n)
         Imf::setGlobalThreadCount(n);
+    return n;
 }
+
+// An OpenEXR input stream over bytes in memory (zip_part_file()'s file).
+class MemoryIStream : public Imf::IStream {
+public:
+    explicit MemoryIStream(const std::string& bytes) : Imf::IStream("memory"), s_(bytes) {}
+    bool read(char c[], int n) override
+    {
+        if (n < 0 || pos_ + size_t(n) > s_.size())
+            throw std::runtime_error("unexpected end of the compressed result part");
+        std::memcpy(c, s_.data() + pos_, size_t(n));
+        pos_ += size_t(n);
+        return pos_ < s_.size();
+    }
+    std::uint64_t tellg() override { return pos_; }
+    void seekg(std::uint64_t pos) override { pos_ = size_t(pos); }
+
+private:
+    const std::string& s_;
+    size_t pos_ = 0;
+};
 
 Status write_parts(const std::string& out_path, const Result& result, const std::string& in_path,
                    const WriteOptions& opt)
@@ -541,12 +565,24 @@ Status write_parts(const std::string& out_path, const Result& result, const std:
         headers.push_back(h);
     }
 
-    size_exr_thread_pool();
+    const int nthreads = size_exr_thread_pool();
     TempFile tmp(temp_path_for(out_path));
     {
         Imf::MultiPartOutputFile out(tmp.path.c_str(), headers.data(), int(headers.size()));
         int part = 0;
-        if (result_part) {
+        if (result_part && exr::zip_part_supported(headers[0])) {
+            // ZIP / ZIPS (the default): the chunks compressed by libdeflate on every
+            // thread, then copied into the part as they are (exr/zip_part.h).
+            std::vector<exr::ChannelSource> sources;
+            for (const Layer& l : layers)
+                for (size_t c = 0; c < l.names.size(); ++c)
+                    sources.push_back({l.names[c], l.data->data() + c, l.names.size()});
+            const std::string bytes = exr::zip_part_file(headers[0], sources, std::max(1, nthreads));
+            MemoryIStream is(bytes);
+            Imf::MultiPartInputFile mem(is, 0);
+            Imf::InputPart ip(mem, 0);
+            Imf::OutputPart(out, part++).copyPixels(ip);
+        } else if (result_part) {
             // One writePixels over the whole window: OpenEXR's thread pool compresses every
             // chunk in parallel; the slices read the layers where they are (no interleaved copy).
             // OpenEXR converts types when reading only: half layers are converted here.

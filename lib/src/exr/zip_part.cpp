@@ -1,0 +1,188 @@
+// SPDX-License-Identifier: Apache-2.0
+// The result part's ZIP chunks, compressed with libdeflate (exr/zip_part.h).
+
+#include "exr/zip_part.h"
+
+#include <Imath/half.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfIO.h>
+#include <libdeflate.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <cstring>
+#include <stdexcept>
+#include <thread>
+
+namespace ssdo::exr {
+
+namespace {
+
+bool little_endian()
+{
+    const std::uint16_t one = 1;
+    unsigned char b;
+    std::memcpy(&b, &one, 1);
+    return b == 1;
+}
+
+// An OpenEXR output stream into a string.
+class StringOStream : public Imf::OStream {
+public:
+    StringOStream() : Imf::OStream("memory") {}
+    void write(const char c[], int n) override
+    {
+        if (pos_ + size_t(n) > s_.size())
+            s_.resize(pos_ + size_t(n));
+        std::memcpy(&s_[pos_], c, size_t(n));
+        pos_ += size_t(n);
+    }
+    std::uint64_t tellp() override { return pos_; }
+    void seekp(std::uint64_t pos) override { pos_ = size_t(pos); }
+    std::string& str() { return s_; }
+
+private:
+    std::string s_;
+    size_t pos_ = 0;
+};
+
+void put32(std::string& s, std::uint32_t v)
+{
+    for (int i = 0; i < 4; ++i)
+        s.push_back(char((v >> (8 * i)) & 0xff));
+}
+
+void put64(std::string& s, std::uint64_t v)
+{
+    for (int i = 0; i < 8; ++i)
+        s.push_back(char((v >> (8 * i)) & 0xff));
+}
+
+}  // namespace
+
+bool zip_part_supported(const Imf::Header& header)
+{
+    return little_endian() && !header.hasTileDescription() && header.lineOrder() == Imf::INCREASING_Y &&
+           (header.compression() == Imf::ZIP_COMPRESSION || header.compression() == Imf::ZIPS_COMPRESSION);
+}
+
+std::string zip_part_file(const Imf::Header& header, const std::vector<ChannelSource>& channels, int nthreads)
+{
+    const Imath::Box2i dw = header.dataWindow();
+    const size_t W = size_t(dw.max.x - dw.min.x + 1);
+    const int H = dw.max.y - dw.min.y + 1;
+    const int lines = header.compression() == Imf::ZIPS_COMPRESSION ? 1 : 16;  // scanlines a chunk
+    const int nchunks = (H + lines - 1) / lines;
+    struct Channel {
+        const ChannelSource* src;
+        bool half;
+    };
+    std::vector<Channel> order;  // the header's order (by name): how a chunk's lines hold them
+    size_t line_bytes = 0;
+    for (auto it = header.channels().begin(); it != header.channels().end(); ++it) {
+        const auto src = std::find_if(channels.begin(), channels.end(),
+                                      [&](const ChannelSource& c) { return c.name == it.name(); });
+        if (src == channels.end() || it.channel().xSampling != 1 || it.channel().ySampling != 1 ||
+            it.channel().type == Imf::UINT)
+            throw std::invalid_argument(std::string("zip_part_file: no float source for channel ") + it.name());
+        order.push_back({&*src, it.channel().type == Imf::HALF});
+        line_bytes += W * (order.back().half ? 2 : 4);
+    }
+    const int level = std::clamp(header.zipCompressionLevel(), 1, 9);
+
+    // Chunk k: its lines' channels packed (little-endian, as OpenEXR stores them), the
+    // bytes split into the even ones then the odd ones and each stored as its difference
+    // from the one before plus 128 (OpenEXR's ZIP predictor), then deflated as a zlib
+    // stream. A chunk that would not shrink is stored as packed, as OpenEXR does.
+    std::vector<std::string> chunks(static_cast<size_t>(nchunks));
+    std::atomic<int> next{0};
+    auto work = [&] {
+        libdeflate_compressor* z = libdeflate_alloc_compressor(level);
+        if (!z)
+            return;  // its chunks are left to the others (the one on this thread always runs)
+        std::vector<unsigned char> raw, split, pred, packed;
+        for (int k; (k = next.fetch_add(1)) < nchunks;) {
+            const int y0 = k * lines, y1 = std::min(H, y0 + lines);
+            raw.resize(line_bytes * size_t(y1 - y0));
+            unsigned char* p = raw.data();
+            for (int y = y0; y < y1; ++y)
+                for (const Channel& c : order) {
+                    const float* src = c.src->data + size_t(y) * W * c.src->stride;
+                    const size_t stride = c.src->stride;
+                    if (c.half) {
+                        for (size_t x = 0; x < W; ++x, p += 2) {
+                            const std::uint16_t bits = Imath::half(src[x * stride]).bits();
+                            std::memcpy(p, &bits, 2);
+                        }
+                    } else {
+                        for (size_t x = 0; x < W; ++x, p += 4)
+                            std::memcpy(p, &src[x * stride], 4);
+                    }
+                }
+            const size_t n = raw.size();
+            split.resize(n);
+            pred.resize(n);
+            unsigned char* even = split.data();
+            unsigned char* odd = split.data() + (n + 1) / 2;
+            for (size_t i = 0; i + 1 < n; i += 2)
+                *even++ = raw[i], *odd++ = raw[i + 1];
+            if (n & 1)
+                *even = raw[n - 1];
+            pred[0] = split[0];
+            for (size_t i = 1; i < n; ++i)
+                pred[i] = static_cast<unsigned char>(split[i] - split[i - 1] + 128);
+            packed.resize(libdeflate_zlib_compress_bound(z, n));
+            size_t m = libdeflate_zlib_compress(z, pred.data(), n, packed.data(), packed.size());
+            const unsigned char* body = packed.data();
+            if (m == 0 || m >= n)
+                body = raw.data(), m = n;
+            std::string& out = chunks[size_t(k)];
+            out.reserve(8 + m);
+            put32(out, std::uint32_t(dw.min.y + y0));
+            put32(out, std::uint32_t(m));
+            out.append(reinterpret_cast<const char*>(body), m);
+        }
+        libdeflate_free_compressor(z);
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < std::max(1, nthreads); ++t)
+        pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool)
+        t.join();
+    for (const std::string& c : chunks)
+        if (c.empty())
+            throw std::bad_alloc();  // no compressor could be allocated on any thread
+
+    // The file: magic, version (2; the long-names flag when a name needs it), the header,
+    // the offset table, the chunks.
+    Imf::Header h = header;
+    h.erase("name");  // a single-part file; the multi-part output's part has its own
+    h.erase("type");
+    bool long_names = false;
+    for (auto it = h.begin(); it != h.end(); ++it)
+        long_names = long_names || std::strlen(it.name()) > 31 || std::strlen(it.attribute().typeName()) > 31;
+    for (auto it = h.channels().begin(); it != h.channels().end(); ++it)
+        long_names = long_names || std::strlen(it.name()) > 31;
+    StringOStream os;
+    std::string start;
+    put32(start, 20000630u);  // 76 2f 31 01
+    put32(start, 2u | (long_names ? 0x400u : 0u));
+    os.write(start.data(), int(start.size()));
+    h.writeTo(os);
+    std::string& file = os.str();
+    std::uint64_t offset = file.size() + 8 * size_t(nchunks);
+    for (const std::string& c : chunks) {
+        put64(file, offset);
+        offset += c.size();
+    }
+    file.reserve(size_t(offset));
+    for (std::string& c : chunks) {
+        file += c;
+        std::string().swap(c);
+    }
+    return std::move(file);
+}
+
+}  // namespace ssdo::exr
