@@ -4,7 +4,10 @@
 # and write the same file, nothing computed), side by side in one run, on a 1920×1080 EXR
 # with 26 channels; then the phases apart (ssdo_bench_file: read, compute for AO / + direct
 # / + bounce, write), peak memory (/usr/bin/time -v's maximum resident set size) against
-# the bytes of the channels read, and the machine. See tests/bench/README.md.
+# the bytes of the channels read, and the machine; then a 3840×2160 file of 14 float
+# channels, zip (`ssdo scene cornell --size 3840x2160`), ssdo against an oiiotool copy
+# alternating in the same run (UHD=0 skips it; UHD_SIZE=WxH makes it another size). See
+# tests/bench/README.md.
 #
 #   bash tests/bench/end_to_end.sh [OUTDIR]            # OUTDIR keeps the files and summary.txt
 #   BUILD_DIR=build SIZE=1920x1080 RUNS=3 SCENE=cornell bash tests/bench/end_to_end.sh
@@ -186,7 +189,7 @@ MEM_ALL=$(ratio "$((RSS - RSS0))" "$BYTES_ALL")
 MEM_OIIO=$(ratio "$RSS" "$OIIO_RSS")
 say ""
 say "== ratios (targets in brackets)"
-say "end to end, ssdo / oiiotool:        wall ${E2E}x, cpu ${E2E_CPU}x   [<= 1.5x wall: $(verdict "$E2E" 1.5)]"
+say "end to end, ssdo / oiiotool:        wall ${E2E}x, cpu ${E2E_CPU}x   [<= 1.5x wall: $(verdict "$E2E" 1.5); issue 27, on the 26-channel 1080p file: <= 0.6x: $(verdict "$E2E" 0.6)]"
 if [[ -z $COMPUTE_1080 ]]; then
     say "compute alone (all effects):        wall ${COMPUTE} s, cpu ${COMPUTE_CPU} s = ${COMPUTE_IDLE} s on $NCORES idle cores   [<= 0.3 s: $(verdict "$COMPUTE_IDLE" 0.3) (cpu / cores)]"
 else
@@ -200,6 +203,29 @@ say "peak memory / bytes of channels read: ${MEM}x (peak RSS $((RSS / 1048576)) 
 TABLES_WALL=$(delta "$(ph compute.ao+direct.map.cold wall_s)" "$(ph compute.ao+direct.map wall_s)")
 TABLES_CPU=$(delta "$(ph compute.ao+direct.map.cold cpu_s)" "$(ph compute.ao+direct.map cpu_s)")
 say "env map's tables (first map call):  ${TABLES_WALL} s wall, ${TABLES_CPU} CPU-s over a later call (once a process; not in the ratios above)"
+
+# --- the 4K file (issue 27): ssdo's defaults against an oiiotool copy, alternating.
+if [[ ${UHD:-1} != 0 ]]; then
+    UHD_IN=$OUT/uhd.exr
+    UHD_SIZE=${UHD_SIZE:-3840x2160}
+    "$SSDO" scene cornell --size "$UHD_SIZE" -o "$UHD_IN" -q
+    for ((r = 1; r <= RUNS; ++r)); do
+        run_timed uhd_oiiotool oiiotool "$UHD_IN" -o "$OUT/out_uhd_oiiotool.exr"
+        run_timed uhd_ssdo "$SSDO" "$UHD_IN" -o "$OUT/out_uhd_ssdo.exr" -q
+    done
+    say ""
+    say "== $UHD_SIZE, cornell, 14 float channels, zip ($(du -k "$UHD_IN" | cut -f1) KiB; median of $RUNS alternating runs)"
+    printf '%-44s %8s %8s %10s\n' command wall_s cpu_s maxrss_MiB | tee -a "$SUMMARY"
+    for name in uhd_oiiotool uhd_ssdo; do
+        label="oiiotool uhd.exr -o out.exr (a copy)"
+        [[ $name == uhd_ssdo ]] && label="ssdo uhd.exr -o out.exr (AO+direct+bounce)"
+        printf '%-44s %8.2f %8.2f %10.0f\n' "$label" "$(med $name 1)" "$(med $name 2)" \
+            "$(awk -v k="$(med $name 3)" 'BEGIN {print k / 1024}')" | tee -a "$SUMMARY"
+    done
+    UHD_E2E=$(ratio "$(med uhd_ssdo 1)" "$(med uhd_oiiotool 1)")
+    say "end to end at $UHD_SIZE, ssdo / oiiotool: wall ${UHD_E2E}x, cpu $(ratio "$(med uhd_ssdo 2)" "$(med uhd_oiiotool 2)")x   [<= 0.9x wall: $(verdict "$UHD_E2E" 0.9)]"
+    rm -f "$UHD_IN"
+fi
 say "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
 say ""
 say "files and raw timings: $OUT (summary.txt, phases.txt, time.*)"

@@ -24,11 +24,13 @@ check() {  # summary.txt
         grep -q "^$key" "$1" || { echo "end_to_end_smoke: no '$key' line in $1:" >&2; cat "$1" >&2; exit 1; }
     done
 }
-BUILD_DIR=$build SIZE=192x108 RUNS=1 bash "$here/end_to_end.sh" "$tmp/own" >"$tmp/own.log" 2>&1 ||
+BUILD_DIR=$build SIZE=192x108 UHD_SIZE=96x54 RUNS=1 bash "$here/end_to_end.sh" "$tmp/own" >"$tmp/own.log" 2>&1 ||
     { cat "$tmp/own.log"; exit 1; }
 check "$tmp/own/summary.txt"
+grep -q "^end to end at 96x54, ssdo / oiiotool" "$tmp/own/summary.txt" ||
+    { echo "end_to_end_smoke: no line for the second (4K) file" >&2; cat "$tmp/own/summary.txt" >&2; exit 1; }
 grep -q "26 channels in all parts" "$tmp/own/summary.txt" || { echo "end_to_end_smoke: not 26 channels" >&2; exit 1; }
-BUILD_DIR=$build IN_FILE="$tmp/two_parts.exr" RUNS=1 bash "$here/end_to_end.sh" "$tmp/file" >"$tmp/file.log" 2>&1 ||
+BUILD_DIR=$build IN_FILE="$tmp/two_parts.exr" UHD=0 RUNS=1 bash "$here/end_to_end.sh" "$tmp/file" >"$tmp/file.log" 2>&1 ||
     { cat "$tmp/file.log"; exit 1; }
 check "$tmp/file/summary.txt"
 grep -q "channels ssdo's plan reads: 14, 34 bytes a pixel" "$tmp/file/summary.txt" ||
