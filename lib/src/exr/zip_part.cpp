@@ -59,6 +59,14 @@ void put64(std::string& s, std::uint64_t v)
         s.push_back(char((v >> (8 * i)) & 0xff));
 }
 
+// OpenEXR's ZIP predictor: each byte as its difference from the one before, plus 128.
+void predict(const unsigned char* __restrict in, unsigned char* __restrict out, size_t n)
+{
+    out[0] = in[0];
+    for (size_t i = 1; i < n; ++i)
+        out[i] = static_cast<unsigned char>(in[i] - in[i - 1] + 128);
+}
+
 }  // namespace
 
 bool zip_part_supported(const Imf::Header& header)
@@ -92,51 +100,56 @@ std::string zip_part_file(const Imf::Header& header, const std::vector<ChannelSo
     const int level = std::clamp(header.zipCompressionLevel(), 1, 9);
 
     // Chunk k: its lines' channels packed (little-endian, as OpenEXR stores them), the
-    // bytes split into the even ones then the odd ones and each stored as its difference
-    // from the one before plus 128 (OpenEXR's ZIP predictor), then deflated as a zlib
-    // stream. A chunk that would not shrink is stored as packed, as OpenEXR does.
+    // bytes split into the even ones then the odd ones, through the predictor, then
+    // deflated as a zlib stream. A chunk that would not shrink is stored as packed, as
+    // OpenEXR does.
     std::vector<std::string> chunks(static_cast<size_t>(nchunks));
     std::atomic<int> next{0};
     auto work = [&] {
         libdeflate_compressor* z = libdeflate_alloc_compressor(level);
         if (!z)
             return;  // its chunks are left to the others (the one on this thread always runs)
-        std::vector<unsigned char> raw, split, pred, packed;
+        std::vector<unsigned char> split, pred, packed;
         for (int k; (k = next.fetch_add(1)) < nchunks;) {
             const int y0 = k * lines, y1 = std::min(H, y0 + lines);
-            raw.resize(line_bytes * size_t(y1 - y0));
-            unsigned char* p = raw.data();
+            // Packed straight into the split halves: every value starts at an even byte,
+            // so a float's bytes 0 and 2 are even ones and 1 and 3 odd; a half's 0 and 1.
+            const size_t n = line_bytes * size_t(y1 - y0);
+            split.resize(n);
+            pred.resize(n);
+            unsigned char* even = split.data();
+            unsigned char* odd = split.data() + n / 2;
             for (int y = y0; y < y1; ++y)
                 for (const Channel& c : order) {
                     const float* src = c.src->data + size_t(y) * W * c.src->stride;
                     const size_t stride = c.src->stride;
                     if (c.half) {
-                        for (size_t x = 0; x < W; ++x, p += 2) {
+                        for (size_t x = 0; x < W; ++x) {
                             const std::uint16_t bits = Imath::half(src[x * stride]).bits();
-                            std::memcpy(p, &bits, 2);
+                            *even++ = static_cast<unsigned char>(bits & 0xff);
+                            *odd++ = static_cast<unsigned char>(bits >> 8);
                         }
                     } else {
-                        for (size_t x = 0; x < W; ++x, p += 4)
-                            std::memcpy(p, &src[x * stride], 4);
+                        for (size_t x = 0; x < W; ++x) {
+                            std::uint32_t bits;
+                            std::memcpy(&bits, &src[x * stride], 4);
+                            even[0] = static_cast<unsigned char>(bits & 0xff);
+                            even[1] = static_cast<unsigned char>((bits >> 16) & 0xff);
+                            odd[0] = static_cast<unsigned char>((bits >> 8) & 0xff);
+                            odd[1] = static_cast<unsigned char>(bits >> 24);
+                            even += 2, odd += 2;
+                        }
                     }
                 }
-            const size_t n = raw.size();
-            split.resize(n);
-            pred.resize(n);
-            unsigned char* even = split.data();
-            unsigned char* odd = split.data() + (n + 1) / 2;
-            for (size_t i = 0; i + 1 < n; i += 2)
-                *even++ = raw[i], *odd++ = raw[i + 1];
-            if (n & 1)
-                *even = raw[n - 1];
-            pred[0] = split[0];
-            for (size_t i = 1; i < n; ++i)
-                pred[i] = static_cast<unsigned char>(split[i] - split[i - 1] + 128);
+            predict(split.data(), pred.data(), n);
             packed.resize(libdeflate_zlib_compress_bound(z, n));
             size_t m = libdeflate_zlib_compress(z, pred.data(), n, packed.data(), packed.size());
             const unsigned char* body = packed.data();
-            if (m == 0 || m >= n)
-                body = raw.data(), m = n;
+            if (m == 0 || m >= n) {  // stored as packed: the halves interleaved again
+                for (size_t i = 0; i < n / 2; ++i)
+                    packed[2 * i] = split[i], packed[2 * i + 1] = split[n / 2 + i];
+                m = n;
+            }
             std::string& out = chunks[size_t(k)];
             out.reserve(8 + m);
             put32(out, std::uint32_t(dw.min.y + y0));
