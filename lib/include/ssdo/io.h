@@ -231,7 +231,11 @@ struct WriteOptions {
     };
     Layout layout = Layout::Parts;           ///< --single-part selects SinglePart
     bool half = false;                       ///< write new layers as half floats
-    std::string compression = "zip";         ///< EXR compression of the written (result) channels
+    /// EXR compression of the written (result) channels: "zip" is ZIP at level 4 (OpenEXR's
+    /// default), "zip:N" / "zips:N" another level (1 fastest .. 9 smallest), "dwaa:45" a
+    /// DWA level. ZIP and ZIPS are deflated by libdeflate (as OpenEXR 3.2+ does) at that
+    /// level; other compressions by OpenEXR.
+    std::string compression = "zip";
     bool pass_through = true;                ///< copy the input's channels into the output
     bool allow_overwrite_input = false;      ///< --in-place (still via a temp file)
     std::vector<std::pair<std::string, std::string>> metadata;  ///< extra string attributes

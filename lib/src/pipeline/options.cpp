@@ -68,7 +68,8 @@ std::vector<OptionInfo> make_table()
         {"half", "-d", "half|float", r.write.half ? "half" : "float", "half|float", "",
          "pixel type of the new layers", false, "half"},
         {"compression", "--compression", "NAME", r.write.compression, "", "",
-         "EXR compression of the new layers (none, zip, zips, piz, dwaa, ...)", false, "none"},
+         "EXR compression of the new layers (none, zip, zips, piz, dwaa, ...; zip is zip:4, OpenEXR's default "
+         "level; zip:1 .. zip:9)", false, "none"},
         {"single_part", "--single-part", "", "off", "", "",
          "one output part: the input's first part re-encoded with the result (default: part 'ssdo' with the "
          "result, then the input's parts copied unchanged)",
