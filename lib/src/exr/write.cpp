@@ -39,12 +39,10 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <exception>
 #include <memory>
 #include <mutex>
-#include <stdexcept>
 #include <thread>
 
 #ifdef _WIN32
@@ -472,26 +470,6 @@ int size_exr_thread_pool()
     return n;
 }
 
-// An OpenEXR input stream over bytes in memory (zip_part_file()'s file).
-class MemoryIStream : public Imf::IStream {
-public:
-    explicit MemoryIStream(const std::string& bytes) : Imf::IStream("memory"), s_(bytes) {}
-    bool read(char c[], int n) override
-    {
-        if (n < 0 || pos_ + size_t(n) > s_.size())
-            throw std::runtime_error("unexpected end of the compressed result part");
-        std::memcpy(c, s_.data() + pos_, size_t(n));
-        pos_ += size_t(n);
-        return pos_ < s_.size();
-    }
-    std::uint64_t tellg() override { return pos_; }
-    void seekg(std::uint64_t pos) override { pos_ = size_t(pos); }
-
-private:
-    const std::string& s_;
-    size_t pos_ = 0;
-};
-
 Status write_parts(const std::string& out_path, const Result& result, const std::string& in_path,
                    const WriteOptions& opt)
 {
@@ -578,7 +556,7 @@ Status write_parts(const std::string& out_path, const Result& result, const std:
                 for (size_t c = 0; c < l.names.size(); ++c)
                     sources.push_back({l.names[c], l.data->data() + c, l.names.size()});
             const std::string bytes = exr::zip_part_file(headers[0], sources, std::max(1, nthreads));
-            MemoryIStream is(bytes);
+            exr::MemoryIStream is(bytes);
             Imf::MultiPartInputFile mem(is, 0);
             Imf::InputPart ip(mem, 0);
             Imf::OutputPart(out, part++).copyPixels(ip);

@@ -69,6 +69,15 @@ void predict(const unsigned char* __restrict in, unsigned char* __restrict out, 
 
 }  // namespace
 
+bool MemoryIStream::read(char c[], int n)
+{
+    if (n < 0 || pos_ + size_t(n) > s_.size())
+        throw std::runtime_error("unexpected end of the compressed result part");
+    std::memcpy(c, s_.data() + pos_, size_t(n));
+    pos_ += size_t(n);
+    return pos_ < s_.size();
+}
+
 bool zip_part_supported(const Imf::Header& header)
 {
     return little_endian() && !header.hasTileDescription() && header.lineOrder() == Imf::INCREASING_Y &&

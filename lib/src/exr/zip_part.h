@@ -14,7 +14,9 @@
 // OpenEXR 3.1 has no call that writes a compressed chunk into an output part).
 
 #include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIO.h>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -40,5 +42,19 @@ bool zip_part_supported(const Imf::Header& header);
 /// header, found by name), compressed on `nthreads` threads. The bytes do not depend on
 /// `nthreads`.
 std::string zip_part_file(const Imf::Header& header, const std::vector<ChannelSource>& channels, int nthreads);
+
+/// An OpenEXR input stream over bytes in memory (zip_part_file()'s file), which it does
+/// not own; reading past the end throws.
+class MemoryIStream : public Imf::IStream {
+public:
+    explicit MemoryIStream(const std::string& bytes) : Imf::IStream("memory"), s_(bytes) {}
+    bool read(char c[], int n) override;
+    std::uint64_t tellg() override { return pos_; }
+    void seekg(std::uint64_t pos) override { pos_ = size_t(pos); }
+
+private:
+    const std::string& s_;
+    size_t pos_ = 0;
+};
 
 }  // namespace ssdo::exr

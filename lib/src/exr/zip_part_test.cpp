@@ -9,7 +9,6 @@
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
-#include <OpenEXR/ImfIO.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <gtest/gtest.h>
 
@@ -17,25 +16,6 @@
 #include <random>
 
 namespace {
-
-class BytesIStream : public Imf::IStream {
-public:
-    explicit BytesIStream(const std::string& s) : Imf::IStream("bytes"), s_(s) {}
-    bool read(char c[], int n) override
-    {
-        if (pos_ + size_t(n) > s_.size())
-            throw std::runtime_error("read past the end");
-        std::memcpy(c, s_.data() + pos_, size_t(n));
-        pos_ += size_t(n);
-        return pos_ < s_.size();
-    }
-    std::uint64_t tellg() override { return pos_; }
-    void seekg(std::uint64_t p) override { pos_ = size_t(p); }
-
-private:
-    const std::string& s_;
-    size_t pos_ = 0;
-};
 
 TEST(ExrZipPart, OpenExrReadsBackTheValuesWritten)
 {
@@ -66,7 +46,7 @@ TEST(ExrZipPart, OpenExrReadsBackTheValuesWritten)
             const std::string bytes = ssdo::exr::zip_part_file(h, src, 3);
             EXPECT_EQ(bytes, ssdo::exr::zip_part_file(h, src, 1)) << "the bytes depend on the thread count";
 
-            BytesIStream is(bytes);
+            ssdo::exr::MemoryIStream is(bytes);
             Imf::InputFile in(is, 1);
             EXPECT_EQ(in.header().compression(), comp);
             std::vector<std::vector<float>> got(src.size(), std::vector<float>(size_t(W) * H));
