@@ -21,7 +21,6 @@
 #include <string>
 #include <vector>
 
-namespace Imf = OPENEXR_IMF_NAMESPACE;
 
 namespace ssdo::exr {
 
