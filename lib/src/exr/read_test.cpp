@@ -133,11 +133,10 @@ TEST(ExrRead, CoreReaderPlanesAreTheClassicReadersBits)
     for (const char* c : {"none", "rle", "zips", "zip", "piz", "pxr24", "b44", "dwaa"}) {
         SCOPED_TRACE(c);
         const std::string parts = dir.file(std::string("parts_") + c + ".exr");
-        write_file(parts, {
-                              {203, 77, 5, -3, 0, c, {"A", "N.X", "N.Y", "N.Z", "P.X", "Z", "a", "b", "c", "d", "e", "f", "g"},
-                               {1, 1, 0, 1, 0, 0, 1, 1, 1, 1, 1, 1, 1}},
-                              {40, 33, 0, 2, 0, c, {"albedo.B", "albedo.G", "albedo.R"}, {0, 0, 0}},
-                          });
+        const std::vector<std::string> names = {"A", "N.X", "N.Y", "N.Z", "P.X", "Z", "a",
+                                                "b", "c",   "d",   "e",   "f",   "g"};
+        write_file(parts, {{203, 77, 5, -3, 0, c, names, {1, 1, 0, 1, 0, 0, 1, 1, 1, 1, 1, 1, 1}},
+                           {40, 33, 0, 2, 0, c, {"albedo.B", "albedo.G", "albedo.R"}, {0, 0, 0}}});
         expect_classic_bits(parts, {{0, 1, 2, 3, 5, 12}, {0, 1, 2}});
     }
     const std::string tiled = dir.file("tiled.exr");
