@@ -11,6 +11,7 @@
 #include "core/guarded.h"
 
 #include "exr/check.h"
+#include "exr/zip_part.h"
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -27,6 +28,7 @@
 #include <OpenEXR/ImfPartType.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfTiledInputPart.h>
+#include <OpenEXR/ImfThreading.h>
 #include <OpenEXR/ImfTiledOutputPart.h>
 #include <OpenImageIO/imageio.h>
 
@@ -40,6 +42,8 @@
 #include <filesystem>
 #include <exception>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 #ifdef _WIN32
 #include <process.h>
@@ -450,6 +454,22 @@ Status copy_part(Imf::MultiPartOutputFile& out, int part, Imf::MultiPartInputFil
     return Status::OK();
 }
 
+// OpenEXR's thread pool, which compresses the result part's chunks, sized from OIIO's
+// "exr_threads" attribute (0: every core; -1: none) as OIIO's own OpenEXR writer and its
+// classic reader do when they open a file. Since read_frame opens files with OIIO's core
+// reader, which does not, nothing else may have sized it: an unsized pool writes serially.
+int size_exr_thread_pool()
+{
+    static std::mutex lock;
+    std::lock_guard<std::mutex> guard(lock);
+    int n = 0;
+    OIIO::getattribute("exr_threads", n);
+    n = n == 0 ? std::max(1, int(std::thread::hardware_concurrency())) : std::max(0, n);
+    if (Imf::globalThreadCount() != n)
+        Imf::setGlobalThreadCount(n);
+    return n;
+}
+
 Status write_parts(const std::string& out_path, const Result& result, const std::string& in_path,
                    const WriteOptions& opt)
 {
@@ -523,11 +543,24 @@ Status write_parts(const std::string& out_path, const Result& result, const std:
         headers.push_back(h);
     }
 
+    const int nthreads = size_exr_thread_pool();
     TempFile tmp(temp_path_for(out_path));
     {
         Imf::MultiPartOutputFile out(tmp.path.c_str(), headers.data(), int(headers.size()));
         int part = 0;
-        if (result_part) {
+        if (result_part && exr::zip_part_supported(headers[0])) {
+            // ZIP / ZIPS (the default): the chunks compressed by libdeflate on every
+            // thread, then copied into the part as they are (exr/zip_part.h).
+            std::vector<exr::ChannelSource> sources;
+            for (const Layer& l : layers)
+                for (size_t c = 0; c < l.names.size(); ++c)
+                    sources.push_back({l.names[c], l.data->data() + c, l.names.size()});
+            const std::string bytes = exr::zip_part_file(headers[0], sources, std::max(1, nthreads));
+            exr::MemoryIStream is(bytes);
+            Imf::MultiPartInputFile mem(is, 0);
+            Imf::InputPart ip(mem, 0);
+            Imf::OutputPart(out, part++).copyPixels(ip);
+        } else if (result_part) {
             // One writePixels over the whole window: OpenEXR's thread pool compresses every
             // chunk in parallel; the slices read the layers where they are (no interleaved copy).
             // OpenEXR converts types when reading only: half layers are converted here.
