@@ -17,6 +17,11 @@ cd "$(dirname "$0")/.."
 SECONDS_TO_RUN=${1:-60}
 SRC=$PWD
 B=${FUZZ_BUILD_DIR:-$SRC/../build-fuzz}
+# A build tree configured from another checkout (a second clone beside this one) is
+# configured afresh: CMake refuses a cache made for another source directory.
+if [ -f "$B/CMakeCache.txt" ] && ! grep -qxF "CMAKE_HOME_DIRECTORY:INTERNAL=$SRC" "$B/CMakeCache.txt"; then
+  rm -rf "$B/CMakeCache.txt" "$B/CMakeFiles"
+fi
 CXX_CLANG=${CXX_CLANG:-}
 if [ -z "$CXX_CLANG" ]; then
   for c in clang++-14 clang++-15 clang++-16 clang++; do

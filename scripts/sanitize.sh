@@ -17,6 +17,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 SRC=$PWD
 B=${SANITIZE_BUILD_DIR:-$SRC/../build-asan}
+# A build tree configured from another checkout (a second clone beside this one) is
+# configured afresh: CMake refuses a cache made for another source directory.
+if [ -f "$B/CMakeCache.txt" ] && ! grep -qxF "CMAKE_HOME_DIRECTORY:INTERNAL=$SRC" "$B/CMakeCache.txt"; then
+  rm -rf "$B/CMakeCache.txt" "$B/CMakeFiles"
+fi
 # -O1 -g1: a third of the compile time of -O2 -g under the sanitizers, line numbers kept.
 cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
   -DSSDO_SANITIZE=ON -DSSDO_BUILD_PLUGINS=OFF \
