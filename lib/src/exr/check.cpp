@@ -200,6 +200,7 @@ std::int64_t level_size(std::int64_t size, int l, bool up)
 class Walk {
 public:
     Walk(const std::string& path, const ReadOptions& opt, In& in) : path_(path), opt_(opt), in_(in) {}
+    bool* offsets_in_file_ = nullptr;
 
     Status run()
     {
@@ -273,8 +274,23 @@ public:
             return fail("the offset table of " + num(std::int64_t(chunks)) + " chunks (" + human(table) +
                         ") does not fit in the " + human(in_.left()) + " after the headers (a " + human(in_.size()) +
                         " file)");
+        if (offsets_in_file_) {
+            // Every chunk's offset past the tables and its header (8 bytes at least)
+            // inside the file. Not a refusal: OpenEXR's classic reader rebuilds a damaged
+            // or incomplete table; the caller only learns whether it is whole.
+            const std::uint64_t first = in_.pos() + table, end = in_.size();
+            bool ok = true;
+            unsigned char e[8];
+            for (std::uint64_t k = 0; ok && k < chunks; ++k) {
+                ok = in_.read(e, 8);
+                const std::uint64_t off = std::uint64_t(le32(e)) | (std::uint64_t(le32(e + 4)) << 32);
+                ok = ok && off >= first && off <= end && end - off >= 8;
+            }
+            *offsets_in_file_ = ok;
+        }
         return Status::OK();
     }
+    void report_offsets(bool* ok) { offsets_in_file_ = ok; }
 
 private:
     Status fail(const std::string& what) const { return Status::Error(path_ + ": " + what); }
@@ -549,8 +565,10 @@ private:
 
 }  // namespace
 
-Status check_exr_headers(const std::string& path, const ReadOptions& opt)
+Status check_exr_headers(const std::string& path, const ReadOptions& opt, bool* offsets_in_file)
 {
+    if (offsets_in_file)
+        *offsets_in_file = false;
     struct stat st;
     if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode))
         return Status::OK();  // absent, a directory, a device: the reader says so
@@ -561,7 +579,9 @@ Status check_exr_headers(const std::string& path, const ReadOptions& opt)
     unsigned char m[4];
     if (!in.read(m, 4) || le32(m) != kMagic)
         return Status::OK();  // not OpenEXR
-    return Walk(path, opt, in).run();
+    Walk w(path, opt, in);
+    w.report_offsets(offsets_in_file);
+    return w.run();
 }
 
 bool is_exr_file(const std::string& path)

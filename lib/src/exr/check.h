@@ -37,7 +37,10 @@ namespace io {
 ///   offset table (every part's chunk count × 8 bytes) that the file is too short to hold.
 /// Reads only the headers (streamed, never more than a channel entry or a small value at
 /// once), so its cost does not depend on what the header declares.
-Status check_exr_headers(const std::string& path, const ReadOptions& opt);
+/// With `offsets_in_file`, also whether every chunk offset of the tables points past them
+/// and inside the file (false for another format, a refusal, or a damaged or incomplete
+/// table, which OpenEXR's classic reader rebuilds: read.cpp then keeps to that reader).
+Status check_exr_headers(const std::string& path, const ReadOptions& opt, bool* offsets_in_file = nullptr);
 
 /// Whether `path` opens and starts with OpenEXR's magic number (76 2f 31 01).
 bool is_exr_file(const std::string& path);

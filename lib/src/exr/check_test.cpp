@@ -532,6 +532,24 @@ TEST_F(ExrCheck, VersionFieldAndTruncation)
 
 // The fuzzer's findings (tests/fuzz/regressions): refused by the check, and by read_frame
 // with the same message.
+// A chunk table that points into the headers passes the walk (OpenEXR's classic reader
+// rebuilds or refuses it) but is reported, so that read_frame keeps to that reader: OIIO
+// 2.4.7's OpenEXR-core reader divides by zero on it (fuzz finding, tests/fuzz/regressions).
+TEST_F(ExrCheck, ChunkTablesPointingOutsideTheChunksAreReported)
+{
+    bool whole = false;
+    ASSERT_TRUE(check_exr_headers(ssdo_test::data_path("spheres.exr"), ro, &whole));
+    EXPECT_TRUE(whole);
+    const std::string bad = ssdo_test::data_path("../fuzz/regressions/fpe-core-reader-offset-table-into-headers.exr");
+    whole = true;
+    ASSERT_TRUE(check_exr_headers(bad, ro, &whole));
+    EXPECT_FALSE(whole);
+    ssdo::Frame f;
+    const ssdo::Status r = ssdo::read_frame(f, bad, ro);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.message().rfind(bad + ": ", 0), 0u) << r.message();
+}
+
 TEST_F(ExrCheck, FuzzRegressionsAreRefused)
 {
     const std::string dir = ssdo_test::data_path("../fuzz/regressions");

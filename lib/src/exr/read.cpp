@@ -77,7 +77,7 @@ bool core_reads(const OIIO::ImageSpec& s)
 
 }  // namespace
 
-std::unique_ptr<OIIO::ImageInput> open_input(const std::string& path)
+std::unique_ptr<OIIO::ImageInput> open_input(const std::string& path, bool core_ok)
 {
     // OIIO 2.4 picks its OpenEXR reader when an ImageInput is created, from the global
     // attribute "openexr:core" (there is no per-file hint). The classic reader opens the
@@ -94,7 +94,7 @@ std::unique_ptr<OIIO::ImageInput> open_input(const std::string& path)
     OIIO::getattribute("openexr:core", before);
     OIIO::attribute("openexr:core", 0);
     std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
-    bool core = in && std::string(in->format_name()) == "openexr";
+    bool core = core_ok && in && std::string(in->format_name()) == "openexr";
     for (int s = 0; core && s < 100000 && in->seek_subimage(s, 0); ++s)
         core = core_reads(in->spec());
     if (core) {
@@ -136,8 +136,9 @@ AovFile::~AovFile() = default;
 Status AovFile::open(AovImage& dst, const std::string& path, const ReadOptions& opt)
 {
     impl_->path = path;
-    if (Status s = io::check_exr_headers(path, opt); !s) return s;  // before OpenEXR believes a size
-    impl_->in = open_input(path);
+    bool tables_whole = false;
+    if (Status s = io::check_exr_headers(path, opt, &tables_whole); !s) return s;  // before OpenEXR believes a size
+    impl_->in = open_input(path, tables_whole);
     OIIO::ImageInput* in = impl_->in.get();
     if (!in)
         return Status::Error(path + ": cannot open: " + oiio_error(nullptr));
