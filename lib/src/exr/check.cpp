@@ -199,8 +199,11 @@ std::int64_t level_size(std::int64_t size, int l, bool up)
 
 class Walk {
 public:
-    Walk(const std::string& path, const ReadOptions& opt, In& in) : path_(path), opt_(opt), in_(in) {}
-    bool* offsets_in_file_ = nullptr;
+    // offsets_in_file (may be null): set by run() to whether the chunk tables are whole.
+    Walk(const std::string& path, const ReadOptions& opt, In& in, bool* offsets_in_file)
+        : path_(path), opt_(opt), in_(in), offsets_in_file_(offsets_in_file)
+    {
+    }
 
     Status run()
     {
@@ -290,7 +293,6 @@ public:
         }
         return Status::OK();
     }
-    void report_offsets(bool* ok) { offsets_in_file_ = ok; }
 
 private:
     Status fail(const std::string& what) const { return Status::Error(path_ + ": " + what); }
@@ -558,6 +560,7 @@ private:
     const std::string& path_;
     const ReadOptions& opt_;
     In& in_;
+    bool* offsets_in_file_;
     bool multipart_ = false;
     bool has_pending_ = false;
     unsigned char pending_ = 0;
@@ -579,9 +582,7 @@ Status check_exr_headers(const std::string& path, const ReadOptions& opt, bool* 
     unsigned char m[4];
     if (!in.read(m, 4) || le32(m) != kMagic)
         return Status::OK();  // not OpenEXR
-    Walk w(path, opt, in);
-    w.report_offsets(offsets_in_file);
-    return w.run();
+    return Walk(path, opt, in, offsets_in_file).run();
 }
 
 bool is_exr_file(const std::string& path)
