@@ -128,10 +128,11 @@ struct Line {
 // side look like a silhouette and the farther side hidden, so a receding surface keeps
 // one open end and stays thick. Only a run that is nearer than both of its neighbours —
 // a local minimum of the depth, which is what a thin thing in front of a background
-// is — gets a finite width.)
-inline bool continuous(float da, float db)
+// is — gets a finite width.) Two trusted pixels `pixels` apart (untrusted ones between
+// them) may step by that many times as much.
+inline bool continuous(float da, float db, int pixels = 1)
 {
-    return std::fabs(db - da) <= kThicknessEdgeJump * std::min(da, db);
+    return std::fabs(db - da) <= float(pixels) * kThicknessEdgeJump * std::min(da, db);
 }
 
 // Calls run(s, e, closed_s, closed_e, first_s, first_e) for every run of one surface along
@@ -152,11 +153,19 @@ void for_each_run(const Line& L, Run&& run)
         const int s = k;
         float zk = L.depth(k);
         while (k + 1 < L.count) {
-            const float zn = L.depth(k + 1);  // NaN (background) is never continuous
-            if (!continuous(zk, zn))
+            // Untrusted pixels between two continuous trusted ones are a hole in one
+            // surface, not two silhouettes: the run goes on across them (dense garbage
+            // would otherwise cut broad surfaces into thin runs).
+            int t = k + 1;
+            while (t < L.count && L.untrusted(t))
+                ++t;
+            if (t == L.count)
+                break;
+            const float zn = L.depth(t);  // NaN (background) is never continuous
+            if (!continuous(zk, zn, t - k))
                 break;
             zk = zn;
-            ++k;
+            k = t;
         }
         const int e = k;
         // Untrusted pixels beyond an end are passed over: the end is what the first
@@ -185,6 +194,8 @@ void line_widths(const Line& L, float reach, Out&& out)
     for_each_run(L, [&](int s, int e, bool closed_s, bool closed_e, int, int) {
         const float w = closed_s && closed_e ? std::sqrt(L.dist2(s, e)) : kInf;
         for (int j = s; j <= e; ++j) {
+            if (L.untrusted(j))
+                continue;
             const bool near_s = L.dist2(s, j) <= reach2, near_e = L.dist2(j, e) <= reach2;
             float bound = kInf;
             if (closed_s && near_s)
@@ -218,6 +229,8 @@ void line_hidden(const Line& L, float reach, const float* thick, float broad, Ou
         closed_s = closed_s && L.valid(bs) && thick[L.at(bs)] >= broad;
         closed_e = closed_e && L.valid(be) && thick[L.at(be)] >= broad;
         for (int j = s; j <= e; ++j) {
+            if (L.untrusted(j))
+                continue;
             float hidden = kInf;
             if (closed_s)
                 hidden = std::min(hidden, L.hidden_plane(j, bs, reach2));

@@ -141,6 +141,36 @@ TEST(Thickness, InferredFromWidth)
     EXPECT_EQ(th[wall], 0.25f);
 }
 
+// Untrusted pixels (Frame::untrusted, read_frame's garbage) inside a surface are a hole
+// in it, not two silhouettes: with every fifth pixel of a row and of a column untrusted,
+// the wall keeps the cap and the plank its width (before, each hole cut the wall into
+// thin runs, and 20 % garbage lightened the Cycles fixture's SSAO by 0.011 on average).
+TEST(Thickness, UntrustedHolesDoNotCutASurface)
+{
+    const Frame clean = plank_frame(kPlank);
+    Frame f = clean;
+    f.untrusted.assign(f.pixels(), 0);
+    for (size_t i = 0; i < f.pixels(); ++i)
+        if ((i % 5 == 2 || (i / 320) % 5 == 3) && f.valid[i]) {
+            f.untrusted[i] = 1, f.valid[i] = 0;
+            for (int k = 0; k < 3; ++k)
+                f.position[3 * i + size_t(k)] = 1e7f;  // what read_frame found: garbage
+        }
+    std::vector<float> a, b;
+    detail::infer_thickness(a, nullptr, clean, 0.0f, 1.0f, 0);
+    detail::infer_thickness(b, nullptr, f, 0.0f, 1.0f, 0);
+    size_t wall = 0, plank = 0;
+    for (size_t i = 0; i < f.pixels(); ++i) {
+        if (!f.valid[i])
+            continue;
+        // A hole at the plank's edge moves that end by a pixel: a footprint (0.022).
+        ASSERT_NEAR(b[i], a[i], 0.025) << "pixel " << i % 320 << ", " << i / 320;
+        wall += a[i] == 1.0f, plank += a[i] < 0.5f;
+    }
+    EXPECT_GT(wall, 10000u);
+    EXPECT_GT(plank, 1000u);
+}
+
 TEST(Thickness, SameBitsOnAnyThreadCount)
 {
     // The corner with a sphere in front of it, for some thin-and-closed runs.
