@@ -388,10 +388,13 @@ TEST(HardCamera, SixtyPercentGarbageFailsNamingTheInlierShare)
 }
 
 // Untrusted pixels: found, never occluders or senders, their own result filled in range;
-// away from them the result equals the clean file's within 0.01 RMSE. "Away": outside the
-// geometry-aware blur's reach (the default interleave 4 blurs over 2 px; a missing pixel
-// changes which sample patterns its neighbours average), i.e. more than 3 px away.
-void expect_untrusted_harmless(const Fixture& f, const std::string& name, double min_found)
+// away from the corrupted pixels the result equals the clean file's within 0.01 RMSE.
+// "Away": more than `margin` px from any pixel whose position the corruption changed or
+// that read_frame found untrusted. 3 px is the geometry-aware blur's reach (the default
+// interleave 4 blurs over 2 px; a missing pixel changes which sample patterns its
+// neighbours average). With 20 % garbage no pixel is 3 px from every bad one: there the
+// margin is 0, every trusted pixel that kept its position.
+void expect_untrusted_harmless(const Fixture& f, const std::string& name, double min_found, int margin = 3)
 {
     const Read& clean = clean_read();
     ASSERT_TRUE(clean.status) << clean.status.message();
@@ -400,13 +403,14 @@ void expect_untrusted_harmless(const Fixture& f, const std::string& name, double
     ASSERT_TRUE(r.status) << r.status.message();
     ASSERT_EQ(r.frame.untrusted.size(), r.frame.pixels()) << name << ": no untrusted pixel found";
     // The corrupted pixels are found.
-    size_t corrupted = 0, found = 0;
     const Fixture& c = fixture();
+    std::vector<std::uint8_t> changed(c.npix(), 0);
+    size_t corrupted = 0, found = 0;
     for (size_t i = 0; i < c.npix(); ++i) {
-        const bool changed = c.fg[i] && (f.pos(i)[0] != c.pos(i)[0] || f.pos(i)[1] != c.pos(i)[1] ||
-                                         f.pos(i)[2] != c.pos(i)[2]);
-        corrupted += changed;
-        found += changed && r.frame.untrusted[i];
+        changed[i] = c.fg[i] && (f.pos(i)[0] != c.pos(i)[0] || f.pos(i)[1] != c.pos(i)[1] ||
+                                 f.pos(i)[2] != c.pos(i)[2]);
+        corrupted += changed[i];
+        found += changed[i] && r.frame.untrusted[i];
     }
     EXPECT_GE(double(found), min_found * double(corrupted)) << name << ": " << found << " of " << corrupted;
     ssdo::Settings s;
@@ -417,7 +421,7 @@ void expect_untrusted_harmless(const Fixture& f, const std::string& name, double
     ssdo::fill_untrusted(b, r.frame);
     std::vector<std::uint8_t> away(r.frame.pixels(), 0);
     const int W = r.frame.width, H = r.frame.height;
-    size_t nuntrusted = 0;
+    size_t nuntrusted = 0, naway = 0;
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
             const size_t i = size_t(y) * size_t(W) + size_t(x);
@@ -429,20 +433,22 @@ void expect_untrusted_harmless(const Fixture& f, const std::string& name, double
                 continue;
             }
             bool near = false;
-            for (int dy = -3; dy <= 3; ++dy)
-                for (int dx = -3; dx <= 3; ++dx) {
+            for (int dy = -margin; dy <= margin; ++dy)
+                for (int dx = -margin; dx <= margin; ++dx) {
                     const int xx = x + dx, yy = y + dy;
-                    near = near || (xx >= 0 && yy >= 0 && xx < W && yy < H &&
-                                    r.frame.untrusted[size_t(yy) * size_t(W) + size_t(xx)]);
+                    const size_t k = size_t(yy) * size_t(W) + size_t(xx);
+                    near = near || (xx >= 0 && yy >= 0 && xx < W && yy < H && (r.frame.untrusted[k] || changed[k]));
                 }
             away[i] = clean.frame.valid[i] && r.frame.valid[i] && !near;
+            naway += away[i];
         }
+    EXPECT_GT(naway, 5000u) << name << ": too few pixels to compare";
     const double e_ao = ssdo_test::rmse(a.ao, b.ao, 1, away);
     const double e_direct = ssdo_test::rmse(a.direct, b.direct, 3, away);
     const double e_ind = ssdo_test::rmse(a.indirect, b.indirect, 3, away);
-    std::printf("%s: %zu untrusted pixels (%zu of %zu corrupted found); RMSE away from them: SSAO %.2g, direct "
-                "%.2g, indirect %.2g\n",
-                name.c_str(), nuntrusted, found, corrupted, e_ao, e_direct, e_ind);
+    std::printf("%s: %zu untrusted pixels (%zu of %zu corrupted found); RMSE at %zu pixels away from them: SSAO "
+                "%.2g, direct %.2g, indirect %.2g\n",
+                name.c_str(), nuntrusted, found, corrupted, naway, e_ao, e_direct, e_ind);
     EXPECT_LT(e_ao, 0.01) << name;
     EXPECT_LT(e_direct, 0.01) << name;
     EXPECT_LT(e_ind, 0.01) << name;
@@ -454,5 +460,12 @@ TEST(HardCamera, UntrustedSilhouetteMeansDoNotDarkenNeighbours)
 {
     expect_untrusted_harmless(silhouette_means(), "silhouette_means", 0.9);
 }
+
+TEST(HardCamera, UntrustedGarbageDoesNotDarkenNeighbours)
+{
+    expect_untrusted_harmless(garbage(0.2), "garbage_20", 1.0, 0);
+}
+
+TEST(HardCamera, MotionSmearDoesNotDarkenTheRest) { expect_untrusted_harmless(motion_smear(), "motion_smear", 0.0); }
 
 }  // namespace
