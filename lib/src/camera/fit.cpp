@@ -30,10 +30,19 @@ double sgn(double v) { return v < 0 ? -1.0 : 1.0; }
 
 // ---- small dense linear algebra, double -------------------------------------------------
 
+// The fuzz build (scripts/fuzz.sh) gives the dense kernels below no coverage callbacks
+// (ASan and UBSan stay): their loops are fixed, there is nothing to discover in them, and
+// their comparisons' callbacks took ~80 % of a read-harness execution on a grown corpus.
+#if defined(__clang__)
+#define SSDO_NO_COVERAGE __attribute__((no_sanitize("coverage")))
+#else
+#define SSDO_NO_COVERAGE
+#endif
+
 // Cyclic Jacobi eigen-decomposition of a symmetric n×n matrix (row-major). Eigenvalues in
 // `w`, eigenvectors in the columns of `v`. n is 12 at most here: speed is irrelevant,
 // accuracy for the smallest eigenvalue is what matters.
-void jacobi_eigen(std::vector<double> a, int n, std::vector<double>& w, std::vector<double>& v)
+SSDO_NO_COVERAGE void jacobi_eigen(std::vector<double> a, int n, std::vector<double>& w, std::vector<double>& v)
 {
     v.assign(size_t(n * n), 0.0);
     for (int i = 0; i < n; ++i)
@@ -74,6 +83,55 @@ void jacobi_eigen(std::vector<double> a, int n, std::vector<double>& w, std::vec
     w.resize(size_t(n));
     for (int i = 0; i < n; ++i)
         w[size_t(i)] = A(i, i);
+}
+
+// A null vector x (unit length) of 11 of the 12 equations A·x = 0, by Gaussian elimination
+// with full pivoting: the equation left over is the one the pivoting finds last (the least
+// independent). False where the 11 do not have rank 11 (a pivot below 1e-6 of the first:
+// the points are coplanar or on a line), as the eigen test of the full fit does.
+SSDO_NO_COVERAGE bool null_vector_11(double (&A)[12][12], double x[12])
+{
+    int col[12];
+    for (int j = 0; j < 12; ++j)
+        col[j] = j;
+    double first = 0;
+    for (int c = 0; c < 11; ++c) {
+        int pr = c, pc = c;
+        for (int r = c; r < 12; ++r)
+            for (int j = c; j < 12; ++j)
+                if (std::fabs(A[r][col[j]]) > std::fabs(A[pr][col[pc]]))
+                    pr = r, pc = j;
+        std::swap(A[c], A[pr]);
+        std::swap(col[c], col[pc]);
+        const double p = A[c][col[c]];
+        if (c == 0)
+            first = std::fabs(p);
+        if (!(std::fabs(p) > 1e-6 * first))
+            return false;
+        for (int r = c + 1; r < 12; ++r) {
+            const double f = A[r][col[c]] / p;
+            for (int j = c; j < 12; ++j)
+                A[r][col[j]] -= f * A[c][col[j]];
+        }
+    }
+    // The free unknown is the last column's: 1; the others by back substitution.
+    double y[12];
+    y[col[11]] = 1.0;
+    for (int r = 10; r >= 0; --r) {
+        double s = 0;
+        for (int j = r + 1; j < 12; ++j)
+            s -= A[r][col[j]] * y[col[j]];
+        y[col[r]] = s / A[r][col[r]];
+    }
+    double len = 0;
+    for (double v : y)
+        len += v * v;
+    len = std::sqrt(len);
+    if (!(len > 0) || !std::isfinite(len))
+        return false;
+    for (int j = 0; j < 12; ++j)
+        x[j] = y[j] / len;
+    return true;
 }
 
 // Solves a·x = b (n×n) by Gaussian elimination with partial pivoting.
@@ -352,30 +410,46 @@ Status dlt_matrix(const std::vector<Correspondence>& pts, size_t min_points, dou
     if (!(sX > 0) || !(su > 0))
         return Status::Error("the foreground positions are all the same point: cannot fit a camera");
     const double kX = std::sqrt(3.0) / sX, ku = std::sqrt(2.0) / su;
-    std::vector<double> AtA(144, 0.0);
-    for (const auto& p : pts) {
-        double X[4] = {p.X[0] * kX, p.X[1] * kX, p.X[2] * kX, 1.0};
-        double u = (p.u - cu) * ku, v = (p.v - cv) * ku;
-        double r1[12] = {X[0], X[1], X[2], X[3], 0, 0, 0, 0, -u * X[0], -u * X[1], -u * X[2], -u * X[3]};
-        double r2[12] = {0, 0, 0, 0, X[0], X[1], X[2], X[3], -v * X[0], -v * X[1], -v * X[2], -v * X[3]};
-        for (int i = 0; i < 12; ++i)
-            for (int j = 0; j < 12; ++j)
-                AtA[size_t(i * 12 + j)] += r1[i] * r1[j] + r2[i] * r2[j];
-    }
-    std::vector<double> w, V;
-    jacobi_eigen(AtA, 12, w, V);
-    std::vector<int> order(12);
-    for (int i = 0; i < 12; ++i)
-        order[size_t(i)] = i;
-    std::sort(order.begin(), order.end(), [&](int a, int b) { return w[size_t(a)] < w[size_t(b)]; });
-    const double lmax = w[size_t(order[11])], l1 = w[size_t(order[1])];
-    // A second (near-)null direction means the points do not pin the projection down:
-    // coplanar points (a wall filling the frame) or a line.
-    if (!(l1 > 1e-11 * lmax))
-        return Status::Error("the foreground positions are (nearly) coplanar: a pinhole camera cannot be fitted");
+    auto rows = [&](const Correspondence& p, double r1[12], double r2[12]) {
+        const double X[4] = {p.X[0] * kX, p.X[1] * kX, p.X[2] * kX, 1.0};
+        const double u = (p.u - cu) * ku, v = (p.v - cv) * ku;
+        for (int k = 0; k < 4; ++k) {
+            r1[k] = X[k], r1[4 + k] = 0, r1[8 + k] = -u * X[k];
+            r2[k] = 0, r2[4 + k] = X[k], r2[8 + k] = -v * X[k];
+        }
+    };
     double Pn[12];
-    for (int i = 0; i < 12; ++i)
-        Pn[i] = V[size_t(i * 12 + order[0])];
+    if (min_points == 6 && n == 6) {
+        // A minimal sample (MSAC's hypotheses): the null vector of 11 of its 12 equations,
+        // by elimination, instead of the eigen-decomposition below (~100× the work).
+        double A[12][12];
+        for (size_t k = 0; k < 6; ++k)
+            rows(pts[k], A[2 * k], A[2 * k + 1]);
+        if (!null_vector_11(A, Pn))
+            return Status::Error("the foreground positions are (nearly) coplanar: a pinhole camera cannot be fitted");
+    } else {
+        std::vector<double> AtA(144, 0.0);
+        for (const auto& p : pts) {
+            double r1[12], r2[12];
+            rows(p, r1, r2);
+            for (int i = 0; i < 12; ++i)
+                for (int j = 0; j < 12; ++j)
+                    AtA[size_t(i * 12 + j)] += r1[i] * r1[j] + r2[i] * r2[j];
+        }
+        std::vector<double> w, V;
+        jacobi_eigen(AtA, 12, w, V);
+        std::vector<int> order(12);
+        for (int i = 0; i < 12; ++i)
+            order[size_t(i)] = i;
+        std::sort(order.begin(), order.end(), [&](int a, int b) { return w[size_t(a)] < w[size_t(b)]; });
+        const double lmax = w[size_t(order[11])], l1 = w[size_t(order[1])];
+        // A second (near-)null direction means the points do not pin the projection down:
+        // coplanar points (a wall filling the frame) or a line.
+        if (!(l1 > 1e-11 * lmax))
+            return Status::Error("the foreground positions are (nearly) coplanar: a pinhole camera cannot be fitted");
+        for (int i = 0; i < 12; ++i)
+            Pn[i] = V[size_t(i * 12 + order[0])];
+    }
     // Undo the normalisation: P = Tu⁻¹ · Pn · diag(kX, kX, kX, 1).
     for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 4; ++c) {
