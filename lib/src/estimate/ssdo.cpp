@@ -1371,6 +1371,11 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
         });
         cx.texels = texels.data();
         cx.senders = cx.want_indirect ? senders.data() : nullptr;
+        // Folded into the texels and read by the tile skip's gather_band() only: not
+        // needed past the packing (8 bytes a pixel off the estimate's peak memory).
+        skip.set_hidden(nullptr);
+        std::vector<float>().swap(thick);
+        std::vector<float>().swap(hidden);
     }
     // The layers on huge pages where the kernel allows (core/huge_pages.h): fewer faults.
     std::vector<float> ao, direct, indirect, bent;
@@ -1416,8 +1421,6 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
         tile_counts[size_t(t.y0 / tile) * size_t(tiles_x) + size_t(t.x0 / tile)] = cnt;
     });
     texels.release();  // not needed past the estimate: lower peak memory
-    std::vector<float>().swap(thick);
-    std::vector<float>().swap(hidden);
     senders.release();
     cx.senders = nullptr;
     cx.texels = nullptr;
