@@ -394,7 +394,8 @@ TEST(HardCamera, SixtyPercentGarbageFailsNamingTheInlierShare)
 // interleave 4 blurs over 2 px; a missing pixel changes which sample patterns its
 // neighbours average). With 20 % garbage no pixel is 3 px from every bad one: there the
 // margin is 0, every trusted pixel that kept its position.
-void expect_untrusted_harmless(const Fixture& f, const std::string& name, double min_found, int margin = 3)
+void expect_untrusted_harmless(const Fixture& f, const std::string& name, double min_found, int margin = 3,
+                               ssdo::Settings::Estimator est = ssdo::Settings::Estimator::SSDO)
 {
     const Read& clean = clean_read();
     ASSERT_TRUE(clean.status) << clean.status.message();
@@ -415,6 +416,9 @@ void expect_untrusted_harmless(const Fixture& f, const std::string& name, double
     EXPECT_GE(double(found), min_found * double(corrupted)) << name << ": " << found << " of " << corrupted;
     ssdo::Settings s;
     s.effects = ssdo::kEffectAO | ssdo::kEffectDirect | ssdo::kEffectIndirect;
+    s.estimator = est;
+    if (est != ssdo::Settings::Estimator::SSDO)
+        s.effects = ssdo::kEffectAO;  // what the horizon estimators compute
     ssdo::Result a, b;
     ASSERT_TRUE(ssdo::compute(a, clean.frame, hard::constant_env(), s));
     ASSERT_TRUE(ssdo::compute(b, r.frame, hard::constant_env(), s));
@@ -428,7 +432,7 @@ void expect_untrusted_harmless(const Fixture& f, const std::string& name, double
             if (r.frame.untrusted[i]) {
                 ++nuntrusted;
                 EXPECT_TRUE(std::isfinite(b.ao[i]) && b.ao[i] >= 0 && b.ao[i] <= 1) << i;
-                for (int k = 0; k < 3; ++k)
+                for (int k = 0; k < 3 && !b.direct.empty(); ++k)
                     EXPECT_TRUE(std::isfinite(b.direct[3 * i + size_t(k)]) && b.direct[3 * i + size_t(k)] >= 0) << i;
                 continue;
             }
@@ -444,8 +448,8 @@ void expect_untrusted_harmless(const Fixture& f, const std::string& name, double
         }
     EXPECT_GT(naway, 5000u) << name << ": too few pixels to compare";
     const double e_ao = ssdo_test::rmse(a.ao, b.ao, 1, away);
-    const double e_direct = ssdo_test::rmse(a.direct, b.direct, 3, away);
-    const double e_ind = ssdo_test::rmse(a.indirect, b.indirect, 3, away);
+    const double e_direct = a.direct.empty() ? 0.0 : ssdo_test::rmse(a.direct, b.direct, 3, away);
+    const double e_ind = a.indirect.empty() ? 0.0 : ssdo_test::rmse(a.indirect, b.indirect, 3, away);
     std::printf("%s: %zu untrusted pixels (%zu of %zu corrupted found); RMSE at %zu pixels away from them: SSAO "
                 "%.2g, direct %.2g, indirect %.2g\n",
                 name.c_str(), nuntrusted, found, corrupted, naway, e_ao, e_direct, e_ind);
@@ -467,5 +471,19 @@ TEST(HardCamera, UntrustedGarbageDoesNotDarkenNeighbours)
 }
 
 TEST(HardCamera, MotionSmearDoesNotDarkenTheRest) { expect_untrusted_harmless(motion_smear(), "motion_smear", 0.0); }
+
+// The horizon estimators (SSAO only) see an untrusted sample as its stand-in's surface
+// too: before, they passed over it as open, and 20 % garbage read 0.012 (GTAO) and 0.015
+// (bitmask) away from the bad pixels.
+TEST(HardCamera, UntrustedHarmlessToTheHorizonEstimators)
+{
+    for (auto e : {ssdo::Settings::Estimator::GTAO, ssdo::Settings::Estimator::Bitmask}) {
+        const std::string est = e == ssdo::Settings::Estimator::GTAO ? "GTAO " : "bitmask ";
+        expect_untrusted_harmless(far_points(), est + "far_points", 1.0, 3, e);
+        expect_untrusted_harmless(silhouette_means(), est + "silhouette_means", 0.9, 3, e);
+        expect_untrusted_harmless(garbage(0.2), est + "garbage_20", 1.0, 0, e);
+        expect_untrusted_harmless(motion_smear(), est + "motion_smear", 0.0, 3, e);
+    }
+}
 
 }  // namespace

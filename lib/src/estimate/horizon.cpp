@@ -295,9 +295,11 @@ void estimate_pixel(const Context& cx, int x, int y, PixelOut& out, Counters& cn
                     // is where the step's view ray meets that plane.
                     const bool inside = qx >= 0 && qy >= 0 && qx < cx.width_f && qy < cx.height_f;
                     const float bx = std::clamp(qx, 0.0f, cx.width_f - 1.0f), by = std::clamp(qy, 0.0f, cx.height_f - 1.0f);
-                    const size_t q = size_t(by) * W + size_t(bx);
+                    size_t q = size_t(by) * W + size_t(bx);
                     ++tests;
-                    if (q == i || !f.valid[q])
+                    if (!f.valid[q])  // an untrusted pixel: its stand-in's surface (thickness.h)
+                        q = detail::untrusted_stand_in(f, q);
+                    if (q == i || q == size_t(-1))
                         continue;  // the background never occludes
                     glm::vec3 Sp(f.position[3 * q], f.position[3 * q + 1], f.position[3 * q + 2]);
                     if (!inside && !border_point(cx, f, q, qx, qy, Sp))

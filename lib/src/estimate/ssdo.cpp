@@ -65,31 +65,6 @@ struct DepthTexel {
     float sz, nx, ny, nz, d, th, hz, pad;
 };
 
-// The trusted foreground 4-neighbour of untrusted pixel i nearest the camera (the
-// occluder side of the silhouette an untrusted pixel usually straddles), or size_t(-1)
-// where i is plain background or has none.
-inline size_t untrusted_stand_in(const Frame& f, size_t i)
-{
-    if (f.untrusted.empty() || !f.untrusted[i])
-        return size_t(-1);
-    const size_t W = size_t(f.width), x = i % W, y = i / W;
-    size_t best = size_t(-1);
-    float best_z = -std::numeric_limits<float>::infinity();
-    auto consider = [&](size_t k) {
-        if (f.valid[k] && f.position[3 * k + 2] > best_z)  // camera z: larger is nearer
-            best = k, best_z = f.position[3 * k + 2];
-    };
-    if (x > 0)
-        consider(i - 1);
-    if (x + 1 < W)
-        consider(i + 1);
-    if (y > 0)
-        consider(i - W);
-    if (y + 1 < size_t(f.height))
-        consider(i + W);
-    return best;
-}
-
 // What the bounce reads of a sender pixel besides its DepthTexel (which holds its S.z and
 // normal, and was just read by the test that found it): the rest of its position and its
 // direct radiance, in one cache line instead of three arrays' lines.
@@ -1352,7 +1327,7 @@ Status compute_impl(Result& dst, const Frame& frame, const Environment& env, con
                     // An untrusted pixel (Frame::untrusted: its own point is never used) is
                     // not known to be empty: its texel is its nearest trusted 4-neighbour's,
                     // which a test point there then meets (not an open hole).
-                    const size_t j = frame.valid[i] ? i : untrusted_stand_in(frame, i);
+                    const size_t j = frame.valid[i] ? i : detail::untrusted_stand_in(frame, i);
                     if (j == size_t(-1)) {
                         t = DepthTexel{nan, 0, 0, 0, 0, 0, nan, 0};
                         continue;

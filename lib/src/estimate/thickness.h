@@ -7,6 +7,8 @@
 // thickness. Derivation, constants and failure modes: docs/thickness.md.
 #include <ssdo/frame.h>
 
+#include <cstddef>
+#include <limits>
 #include <vector>
 
 namespace ssdo {
@@ -16,6 +18,32 @@ namespace detail {
 /// nearer depth is an edge: the nearer side is a silhouette (the surface ends there),
 /// the farther side is hidden (its surface goes on behind the nearer one).
 constexpr float kThicknessEdgeJump = 0.025f;
+
+/// The trusted foreground 4-neighbour of untrusted pixel i nearest the camera (the
+/// occluder side of the silhouette an untrusted pixel usually straddles), or size_t(-1)
+/// where i is plain background or has none. Where a test lands on an untrusted pixel,
+/// every estimator tests against this pixel's surface (docs/camera_fit.md).
+inline std::size_t untrusted_stand_in(const Frame& f, std::size_t i)
+{
+    if (f.untrusted.empty() || !f.untrusted[i])
+        return std::size_t(-1);
+    const std::size_t W = std::size_t(f.width), x = i % W, y = i / W;
+    std::size_t best = std::size_t(-1);
+    float best_z = -std::numeric_limits<float>::infinity();
+    auto consider = [&](std::size_t k) {
+        if (f.valid[k] && f.position[3 * k + 2] > best_z)  // camera z: larger is nearer
+            best = k, best_z = f.position[3 * k + 2];
+    };
+    if (x > 0)
+        consider(i - 1);
+    if (x + 1 < W)
+        consider(i + 1);
+    if (y > 0)
+        consider(i - W);
+    if (y + 1 < std::size_t(f.height))
+        consider(i + W);
+    return best;
+}
 
 /// Per-pixel thickness in camera depth units (background pixels: 0), written to dst over
 /// the frame's data window.
