@@ -142,8 +142,8 @@ TEST(Thickness, InferredFromWidth)
 }
 
 // Untrusted pixels (Frame::untrusted, read_frame's garbage) inside a surface are a hole
-// in it, not two silhouettes: with every fifth pixel of a row and of a column untrusted,
-// the wall keeps the cap and the plank its width (before, each hole cut the wall into
+// in it, not two silhouettes: with every fifth column and every fifth row untrusted (a
+// grid of holes, 36 % of the pixels), the wall keeps the cap and the plank its width (before, each hole cut the wall into
 // thin runs, and 20 % garbage lightened the Cycles fixture's SSAO by 0.011 on average).
 TEST(Thickness, UntrustedHolesDoNotCutASurface)
 {
