@@ -415,10 +415,9 @@ void expect_untrusted_harmless(const Fixture& f, const std::string& name, double
     }
     EXPECT_GE(double(found), min_found * double(corrupted)) << name << ": " << found << " of " << corrupted;
     ssdo::Settings s;
-    s.effects = ssdo::kEffectAO | ssdo::kEffectDirect | ssdo::kEffectIndirect;
     s.estimator = est;
-    if (est != ssdo::Settings::Estimator::SSDO)
-        s.effects = ssdo::kEffectAO;  // what the horizon estimators compute
+    s.effects = est == ssdo::Settings::Estimator::SSDO ? ssdo::kEffectAO | ssdo::kEffectDirect | ssdo::kEffectIndirect
+                                                       : ssdo::kEffectAO;  // what the horizon estimators compute
     ssdo::Result a, b;
     ASSERT_TRUE(ssdo::compute(a, clean.frame, hard::constant_env(), s));
     ASSERT_TRUE(ssdo::compute(b, r.frame, hard::constant_env(), s));

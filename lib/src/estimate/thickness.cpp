@@ -152,29 +152,25 @@ void for_each_run(const Line& L, Run&& run)
         }
         const int s = k;
         float zk = L.depth(k);
-        while (k + 1 < L.count) {
-            // Untrusted pixels between two continuous trusted ones are a hole in one
-            // surface, not two silhouettes: the run goes on across them (dense garbage
-            // would otherwise cut broad surfaces into thin runs).
-            int t = k + 1;
-            while (t < L.count && L.untrusted(t))
-                ++t;
-            if (t == L.count)
+        // be: the first trusted pixel past the run's last one (L.count: the frame's edge).
+        // Untrusted pixels between two continuous trusted ones are a hole in one surface,
+        // not two silhouettes: the run goes on across them (dense garbage would otherwise
+        // cut broad surfaces into thin runs). NaN (background) is never continuous.
+        int be = k + 1;
+        for (;;) {
+            while (be < L.count && L.untrusted(be))
+                ++be;
+            if (be == L.count || !continuous(zk, L.depth(be), be - k))
                 break;
-            const float zn = L.depth(t);  // NaN (background) is never continuous
-            if (!continuous(zk, zn, t - k))
-                break;
-            zk = zn;
-            k = t;
+            zk = L.depth(be);
+            k = be++;
         }
         const int e = k;
         // Untrusted pixels beyond an end are passed over: the end is what the first
         // trusted pixel past them makes it (the frame's edge: unknown).
-        int bs = s - 1, be = e + 1;
+        int bs = s - 1;
         while (bs >= 0 && L.untrusted(bs))
             --bs;
-        while (be < L.count && L.untrusted(be))
-            ++be;
         run(s, e, bs >= 0 && !(L.depth(bs) <= L.depth(s)), be < L.count && !(L.depth(be) <= L.depth(e)), bs, be);
         k = e + 1;
     }
