@@ -199,9 +199,10 @@ std::int64_t level_size(std::int64_t size, int l, bool up)
 
 class Walk {
 public:
-    // offsets_in_file (may be null): set by run() to whether the chunk tables are whole.
-    Walk(const std::string& path, const ReadOptions& opt, In& in, bool* offsets_in_file)
-        : path_(path), opt_(opt), in_(in), offsets_in_file_(offsets_in_file)
+    // core_ok (may be null): set by run() to whether OIIO's OpenEXR-core reader may read
+    // the file (check.h).
+    Walk(const std::string& path, const ReadOptions& opt, In& in, bool* core_ok)
+        : path_(path), opt_(opt), in_(in), core_ok_(core_ok)
     {
     }
 
@@ -277,7 +278,7 @@ public:
             return fail("the offset table of " + num(std::int64_t(chunks)) + " chunks (" + human(table) +
                         ") does not fit in the " + human(in_.left()) + " after the headers (a " + human(in_.size()) +
                         " file)");
-        if (offsets_in_file_) {
+        if (core_ok_) {
             // Every chunk's offset past the tables and its header (8 bytes at least)
             // inside the file. Not a refusal: OpenEXR's classic reader rebuilds a damaged
             // or incomplete table; the caller only learns whether it is whole.
@@ -289,7 +290,11 @@ public:
                 const std::uint64_t off = std::uint64_t(le32(e)) | (std::uint64_t(le32(e + 4)) << 32);
                 ok = ok && off >= first && off <= end && end - off >= 8;
             }
-            *offsets_in_file_ = ok;
+            // A scanline part with a tiles attribute: the classic reader reads it as
+            // scanlines; OIIO 2.4.7's core reader divides by zero (tests/fuzz/regressions).
+            for (const Part& p : parts)
+                ok = ok && !(p.has_tiles && (p.type == "scanlineimage" || p.type == "deepscanline"));
+            *core_ok_ = ok;
         }
         return Status::OK();
     }
@@ -560,7 +565,7 @@ private:
     const std::string& path_;
     const ReadOptions& opt_;
     In& in_;
-    bool* offsets_in_file_;
+    bool* core_ok_;
     bool multipart_ = false;
     bool has_pending_ = false;
     unsigned char pending_ = 0;
@@ -568,10 +573,10 @@ private:
 
 }  // namespace
 
-Status check_exr_headers(const std::string& path, const ReadOptions& opt, bool* offsets_in_file)
+Status check_exr_headers(const std::string& path, const ReadOptions& opt, bool* core_ok)
 {
-    if (offsets_in_file)
-        *offsets_in_file = false;
+    if (core_ok)
+        *core_ok = false;
     struct stat st;
     if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode))
         return Status::OK();  // absent, a directory, a device: the reader says so
@@ -582,7 +587,7 @@ Status check_exr_headers(const std::string& path, const ReadOptions& opt, bool* 
     unsigned char m[4];
     if (!in.read(m, 4) || le32(m) != kMagic)
         return Status::OK();  // not OpenEXR
-    return Walk(path, opt, in, offsets_in_file).run();
+    return Walk(path, opt, in, core_ok).run();
 }
 
 bool is_exr_file(const std::string& path)

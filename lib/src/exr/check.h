@@ -37,10 +37,12 @@ namespace io {
 ///   offset table (every part's chunk count × 8 bytes) that the file is too short to hold.
 /// Reads only the headers (streamed, never more than a channel entry or a small value at
 /// once), so its cost does not depend on what the header declares.
-/// With `offsets_in_file`, also whether every chunk offset of the tables points past them
-/// and inside the file (false for another format, a refusal, or a damaged or incomplete
-/// table, which OpenEXR's classic reader rebuilds: read.cpp then keeps to that reader).
-Status check_exr_headers(const std::string& path, const ReadOptions& opt, bool* offsets_in_file = nullptr);
+/// With `core_ok`, also whether OIIO 2.4.7's OpenEXR-core reader may read the file: every
+/// chunk offset of the tables points past them and inside the file, and no scanline part
+/// carries a tiles attribute (false for another format, a refusal, a damaged or incomplete
+/// table, which OpenEXR's classic reader rebuilds, or that stray attribute, which it
+/// ignores; the core reader divides by zero on both: read.cpp then keeps to the classic one).
+Status check_exr_headers(const std::string& path, const ReadOptions& opt, bool* core_ok = nullptr);
 
 /// Whether `path` opens and starts with OpenEXR's magic number (76 2f 31 01).
 bool is_exr_file(const std::string& path);

@@ -550,6 +550,31 @@ TEST_F(ExrCheck, ChunkTablesPointingOutsideTheChunksAreReported)
     EXPECT_EQ(r.message().rfind(bad + ": ", 0), 0u) << r.message();
 }
 
+// A scanline file whose header also carries a tiles attribute (a fuzzed Cycles crop with
+// its header's names garbled): the classic reader reads it as scanlines and says what is
+// wrong; OIIO 2.4.7's core reader divides by zero on it (fuzz finding, tests/fuzz/regressions).
+TEST_F(ExrCheck, ScanlinePartWithTilesAttributeKeepsToTheClassicReader)
+{
+    // A tiled part's tiles attribute is its own.
+    ssdo_test::TempDir dir;
+    OIIO::ImageBuf t(ssdo_test::data_path("spheres.exr"));
+    t.set_write_tiles(16, 16);
+    const std::string tiled = dir.file("tiled.exr");
+    ASSERT_TRUE(t.write(tiled)) << t.geterror();
+    bool core_ok = false;
+    ASSERT_TRUE(check_exr_headers(tiled, ro, &core_ok));
+    EXPECT_TRUE(core_ok);
+
+    const std::string bad = ssdo_test::data_path("../fuzz/regressions/fpe-core-reader-tiles-attribute-in-scanline-file.exr");
+    core_ok = true;
+    ASSERT_TRUE(check_exr_headers(bad, ro, &core_ok));
+    EXPECT_FALSE(core_ok);
+    ssdo::Frame f;
+    const ssdo::Status r = ssdo::read_frame(f, bad, ro);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.message().rfind(bad + ": ", 0), 0u) << r.message();
+}
+
 TEST_F(ExrCheck, FuzzRegressionsAreRefused)
 {
     const std::string dir = ssdo_test::data_path("../fuzz/regressions");

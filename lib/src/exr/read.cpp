@@ -136,9 +136,9 @@ AovFile::~AovFile() = default;
 Status AovFile::open(AovImage& dst, const std::string& path, const ReadOptions& opt)
 {
     impl_->path = path;
-    bool tables_whole = false;
-    if (Status s = io::check_exr_headers(path, opt, &tables_whole); !s) return s;  // before OpenEXR believes a size
-    impl_->in = open_input(path, tables_whole);
+    bool core_ok = false;
+    if (Status s = io::check_exr_headers(path, opt, &core_ok); !s) return s;  // before OpenEXR believes a size
+    impl_->in = open_input(path, core_ok);
     OIIO::ImageInput* in = impl_->in.get();
     if (!in)
         return Status::Error(path + ": cannot open: " + oiio_error(nullptr));

@@ -28,8 +28,9 @@ namespace ssdo::exr {
 
 /// OpenImageIO's ImageInput for `path` (nullptr on failure: OIIO::geterror() says why),
 /// through OIIO's OpenEXR-core reader for an EXR file (bit-identical pixels, less CPU)
-/// when `core_ok`: check_exr_headers found its chunk tables whole (OIIO 2.4.7's core
-/// reader divides by zero on a table pointing into the headers: tests/fuzz/regressions).
+/// when `core_ok`: check_exr_headers found nothing that OIIO 2.4.7's core reader divides
+/// by zero on (a table pointing into the headers, a scanline part with a tiles attribute:
+/// tests/fuzz/regressions).
 std::unique_ptr<OIIO::ImageInput> open_input(const std::string& path, bool core_ok);
 
 /// Channels [first, last) of one part, read in one call.
