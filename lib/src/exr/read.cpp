@@ -212,17 +212,36 @@ Status AovFile::read(AovImage& dst, const std::vector<std::vector<int>>& needed,
         return budget;
     };
     std::vector<float> scratch;
+    // Channels that share one type in the file are read in it (OIIO's native read) and
+    // converted here by OIIO's convert_pixel_values, as read_scanlines would convert them: the same
+    // bits, without the ~64 MB chunk buffer read_scanlines allocates for every call that
+    // converts (and a copy, for float). Channels of mixed types go through read_scanlines.
+    std::vector<unsigned char> native;
     auto read_rows = [&](const Read& rd, int r0, int r1, std::vector<float>& buf) {
         const OIIO::ImageSpec& sp = impl_->specs[rd.part];
         const int nc = rd.last - rd.first;
-        buf.resize(size_t(r1 - r0) * size_t(sp.width) * size_t(nc));
+        const size_t values = size_t(r1 - r0) * size_t(sp.width) * size_t(nc);
+        buf.resize(values);
+        OIIO::TypeDesc type = sp.channelformat(rd.first);
+        for (int c = rd.first + 1; c < rd.last; ++c)
+            if (sp.channelformat(c) != type)
+                type = OIIO::TypeUnknown;
+        const bool convert = type != OIIO::TypeUnknown && type != OIIO::TypeFloat;
+        if (convert)
+            native.resize(values * type.size());
+        void* data = convert ? static_cast<void*>(native.data()) : static_cast<void*>(buf.data());
+        const OIIO::TypeDesc as = type == OIIO::TypeUnknown ? OIIO::TypeFloat : OIIO::TypeUnknown;
         bool ok;
         if (sp.tile_width > 0)
             ok = in->read_tiles(int(rd.part), 0, sp.x, sp.x + sp.width, sp.y + r0, sp.y + r1, sp.z,
-                                sp.z + std::max(1, sp.depth), rd.first, rd.last, OIIO::TypeFloat, buf.data());
+                                sp.z + std::max(1, sp.depth), rd.first, rd.last, as, data);
         else
-            ok = in->read_scanlines(int(rd.part), 0, sp.y + r0, sp.y + r1, sp.z, rd.first, rd.last, OIIO::TypeFloat,
-                                    buf.data());
+            ok = in->read_scanlines(int(rd.part), 0, sp.y + r0, sp.y + r1, sp.z, rd.first, rd.last, as, data);
+        for (size_t k = 0; ok && convert && k < values && !in->has_error(); k += size_t(1) << 28) {
+            const size_t n = std::min(values - k, size_t(1) << 28);  // convert_pixel_values counts in int
+            ok = OIIO::convert_pixel_values(type, native.data() + k * type.size(), OIIO::TypeFloat, buf.data() + k,
+                                            int(n));
+        }
         if (!ok || in->has_error()) {
             const ChannelRun& run = runs[rd.run];
             const AovPart& p = dst.parts[run.part];
