@@ -30,9 +30,11 @@ double sgn(double v) { return v < 0 ? -1.0 : 1.0; }
 
 // ---- small dense linear algebra, double -------------------------------------------------
 
-// The fuzz build (scripts/fuzz.sh) gives the dense kernels below no coverage callbacks
-// (ASan and UBSan stay): their loops are fixed, there is nothing to discover in them, and
-// their comparisons' callbacks took ~80 % of a read-harness execution on a grown corpus.
+// The fuzz build (scripts/fuzz.sh) gives the dense kernels of this file (the solvers, the
+// DLT's rows, the refinement and its cost) no coverage callbacks (ASan and UBSan stay):
+// their loops are fixed, there is nothing to discover in them, and their comparisons'
+// callbacks took ~80 % of a read-harness execution on a grown corpus (then, after the
+// minimal solve by elimination, still ~20 %: the refinement's).
 #if defined(__clang__)
 #define SSDO_NO_COVERAGE __attribute__((no_sanitize("coverage")))
 #else
@@ -135,7 +137,7 @@ SSDO_NO_COVERAGE bool null_vector_11(double (&A)[12][12], double x[12])
 }
 
 // Solves a·x = b (n×n) by Gaussian elimination with partial pivoting.
-bool solve(std::vector<double> a, std::vector<double> b, int n, std::vector<double>& x)
+SSDO_NO_COVERAGE bool solve(std::vector<double> a, std::vector<double> b, int n, std::vector<double>& x)
 {
     for (int c = 0; c < n; ++c) {
         int piv = c;
@@ -268,8 +270,8 @@ Centred centre(const std::vector<Correspondence>& in)
 }
 
 // Sum of (weighted, when `wts` is given) squared reprojection errors.
-double cost(const Pinhole& m, const std::vector<Correspondence>& pts, size_t* behind = nullptr,
-            const std::vector<double>* wts = nullptr)
+SSDO_NO_COVERAGE double cost(const Pinhole& m, const std::vector<Correspondence>& pts, size_t* behind = nullptr,
+                              const std::vector<double>* wts = nullptr)
 {
     double s = 0;
     size_t b = 0;
@@ -295,8 +297,8 @@ double cost(const Pinhole& m, const std::vector<Correspondence>& pts, size_t* be
 // Levenberg–Marquardt on the reprojection error. Rotation updates are multiplicative
 // (R ← exp([ω]×)·R) so the parametrisation never degenerates. `wts` (optional): one
 // weight a point (iteratively reweighted least squares).
-void refine(Pinhole& m, const std::vector<Correspondence>& pts, Model model, int max_iter = 200,
-            const std::vector<double>* wts = nullptr)
+SSDO_NO_COVERAGE void refine(Pinhole& m, const std::vector<Correspondence>& pts, Model model, int max_iter = 200,
+                              const std::vector<double>* wts = nullptr)
 {
     // Full parameter vector: fx fy cx cy ω0 ω1 ω2 t0 t1 t2; `map` picks the model's columns.
     std::vector<std::vector<int>> map;
@@ -389,6 +391,19 @@ void refine(Pinhole& m, const std::vector<Correspondence>& pts, Model model, int
     }
 }
 
+// The two DLT equations of one correspondence, normalised (X scaled by kX, (u, v) moved
+// by (cu, cv) and scaled by ku).
+SSDO_NO_COVERAGE void dlt_rows(const Correspondence& p, double kX, double cu, double cv, double ku, double r1[12],
+                               double r2[12])
+{
+    const double X[4] = {p.X[0] * kX, p.X[1] * kX, p.X[2] * kX, 1.0};
+    const double u = (p.u - cu) * ku, v = (p.v - cv) * ku;
+    for (int k = 0; k < 4; ++k) {
+        r1[k] = X[k], r1[4 + k] = 0, r1[8 + k] = -u * X[k];
+        r2[k] = 0, r2[4 + k] = X[k], r2[8 + k] = -v * X[k];
+    }
+}
+
 // The 3×4 projection P by DLT with Hartley normalisation (points centred by the caller),
 // its sign such that most points have a positive homogeneous w. `min_points`: 12 for a
 // least-squares fit, 6 for a minimal sample (11 unknowns; 12 equations).
@@ -410,14 +425,7 @@ Status dlt_matrix(const std::vector<Correspondence>& pts, size_t min_points, dou
     if (!(sX > 0) || !(su > 0))
         return Status::Error("the foreground positions are all the same point: cannot fit a camera");
     const double kX = std::sqrt(3.0) / sX, ku = std::sqrt(2.0) / su;
-    auto rows = [&](const Correspondence& p, double r1[12], double r2[12]) {
-        const double X[4] = {p.X[0] * kX, p.X[1] * kX, p.X[2] * kX, 1.0};
-        const double u = (p.u - cu) * ku, v = (p.v - cv) * ku;
-        for (int k = 0; k < 4; ++k) {
-            r1[k] = X[k], r1[4 + k] = 0, r1[8 + k] = -u * X[k];
-            r2[k] = 0, r2[4 + k] = X[k], r2[8 + k] = -v * X[k];
-        }
-    };
+    auto rows = [&](const Correspondence& p, double r1[12], double r2[12]) { dlt_rows(p, kX, cu, cv, ku, r1, r2); };
     double Pn[12];
     if (min_points == 6 && n == 6) {
         // A minimal sample (MSAC's hypotheses): the null vector of 11 of its 12 equations,
