@@ -2,7 +2,9 @@
 // AovFile (exr/read.h) reads through OIIO's OpenEXR-core reader: its planes must hold the
 // same bits as OIIO's classic (OpenEXR C++) reader gives, on scanline and tiled parts, half
 // and float channels, a data window off the origin, several parts and channel runs with
-// gaps; and the global "openexr:core" attribute must be left as it was.
+// gaps; and the global "openexr:core" attribute must be left as it was. Channels of one
+// type are read natively and converted by AovFile itself, mixed ones by read_scanlines:
+// both are compared here (float parts, the lone half channel "g", the mixed runs).
 
 #include "exr/read.h"
 
@@ -142,6 +144,12 @@ TEST(ExrRead, CoreReaderPlanesAreTheClassicReadersBits)
     const std::string tiled = dir.file("tiled.exr");
     write_file(tiled, {{70, 50, 0, 0, 32, "piz", {"B", "G", "R", "depth"}, {1, 1, 1, 0}}});
     expect_classic_bits(tiled, {{0, 3}});
+    // Tiles of one type: read natively (float) or natively and converted here (half).
+    for (bool half : {false, true}) {
+        const std::string one = dir.file(half ? "tiled_half.exr" : "tiled_float.exr");
+        write_file(one, {{70, 50, 3, 1, 16, "zip", {"B", "G", "R"}, {half, half, half}}});
+        expect_classic_bits(one, {{0, 1, 2}});
+    }
 }
 
 }  // namespace
