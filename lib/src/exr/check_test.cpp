@@ -532,6 +532,20 @@ TEST_F(ExrCheck, VersionFieldAndTruncation)
 
 // The fuzzer's findings (tests/fuzz/regressions): refused by the check, and by read_frame
 // with the same message.
+// A regression input that passes the walk but is kept from OIIO 2.4.7's OpenEXR-core
+// reader (which divides by zero on it): the classic reader's read fails, naming the file.
+void expect_kept_from_core_reader(const std::string& regression, const ssdo::ReadOptions& ro)
+{
+    const std::string bad = ssdo_test::data_path("../fuzz/regressions/" + regression);
+    bool core_ok = true;
+    ASSERT_TRUE(check_exr_headers(bad, ro, &core_ok));
+    EXPECT_FALSE(core_ok);
+    ssdo::Frame f;
+    const ssdo::Status r = ssdo::read_frame(f, bad, ro);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.message().rfind(bad + ": ", 0), 0u) << r.message();
+}
+
 // A chunk table that points into the headers passes the walk (OpenEXR's classic reader
 // rebuilds or refuses it) but is reported, so that read_frame keeps to that reader: OIIO
 // 2.4.7's OpenEXR-core reader divides by zero on it (fuzz finding, tests/fuzz/regressions).
@@ -540,14 +554,7 @@ TEST_F(ExrCheck, ChunkTablesPointingOutsideTheChunksAreReported)
     bool whole = false;
     ASSERT_TRUE(check_exr_headers(ssdo_test::data_path("spheres.exr"), ro, &whole));
     EXPECT_TRUE(whole);
-    const std::string bad = ssdo_test::data_path("../fuzz/regressions/fpe-core-reader-offset-table-into-headers.exr");
-    whole = true;
-    ASSERT_TRUE(check_exr_headers(bad, ro, &whole));
-    EXPECT_FALSE(whole);
-    ssdo::Frame f;
-    const ssdo::Status r = ssdo::read_frame(f, bad, ro);
-    ASSERT_FALSE(r);
-    EXPECT_EQ(r.message().rfind(bad + ": ", 0), 0u) << r.message();
+    expect_kept_from_core_reader("fpe-core-reader-offset-table-into-headers.exr", ro);
 }
 
 // A scanline file whose header also carries a tiles attribute (a fuzzed Cycles crop with
@@ -564,15 +571,7 @@ TEST_F(ExrCheck, ScanlinePartWithTilesAttributeKeepsToTheClassicReader)
     bool core_ok = false;
     ASSERT_TRUE(check_exr_headers(tiled, ro, &core_ok));
     EXPECT_TRUE(core_ok);
-
-    const std::string bad = ssdo_test::data_path("../fuzz/regressions/fpe-core-reader-tiles-attribute-in-scanline-file.exr");
-    core_ok = true;
-    ASSERT_TRUE(check_exr_headers(bad, ro, &core_ok));
-    EXPECT_FALSE(core_ok);
-    ssdo::Frame f;
-    const ssdo::Status r = ssdo::read_frame(f, bad, ro);
-    ASSERT_FALSE(r);
-    EXPECT_EQ(r.message().rfind(bad + ": ", 0), 0u) << r.message();
+    expect_kept_from_core_reader("fpe-core-reader-tiles-attribute-in-scanline-file.exr", ro);
 }
 
 TEST_F(ExrCheck, FuzzRegressionsAreRefused)
