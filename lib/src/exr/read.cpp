@@ -213,9 +213,9 @@ Status AovFile::read(AovImage& dst, const std::vector<std::vector<int>>& needed,
     };
     std::vector<float> scratch;
     // Channels that share one type in the file are read in it (OIIO's native read) and
-    // converted here by OIIO's convert_pixel_values, as read_scanlines would convert them: the same
-    // bits, without the ~64 MB chunk buffer read_scanlines allocates for every call that
-    // converts (and a copy, for float). Channels of mixed types go through read_scanlines.
+    // converted here by OIIO's convert_pixel_values, as read_scanlines would convert them:
+    // the same bits, without the ~64 MB chunk buffer read_scanlines allocates for every
+    // call that converts (and a copy, for float). Mixed types go through read_scanlines.
     std::vector<unsigned char> native;
     auto read_rows = [&](const Read& rd, int r0, int r1, std::vector<float>& buf) {
         const OIIO::ImageSpec& sp = impl_->specs[rd.part];
