@@ -143,8 +143,9 @@ TEST(Thickness, InferredFromWidth)
 
 // Untrusted pixels (Frame::untrusted, read_frame's garbage) inside a surface are a hole
 // in it, not two silhouettes: with every fifth column and every fifth row untrusted (a
-// grid of holes, 36 % of the pixels), the wall keeps the cap and the plank its width (before, each hole cut the wall into
-// thin runs, and 20 % garbage lightened the Cycles fixture's SSAO by 0.011 on average).
+// grid of holes, 36 % of the pixels), the wall keeps the cap and the plank its width
+// (before, each hole cut the wall into thin runs, and 20 % garbage lightened the Cycles
+// fixture's SSAO by 0.011 on average).
 TEST(Thickness, UntrustedHolesDoNotCutASurface)
 {
     const Frame clean = plank_frame(kPlank);

@@ -530,8 +530,6 @@ TEST_F(ExrCheck, VersionFieldAndTruncation)
     }
 }
 
-// The fuzzer's findings (tests/fuzz/regressions): refused by the check, and by read_frame
-// with the same message.
 // A regression input that passes the walk but is kept from OIIO 2.4.7's OpenEXR-core
 // reader (which divides by zero on it): the classic reader's read fails, naming the file.
 void expect_kept_from_core_reader(const std::string& regression, const ssdo::ReadOptions& ro)
@@ -546,14 +544,16 @@ void expect_kept_from_core_reader(const std::string& regression, const ssdo::Rea
     EXPECT_EQ(r.message().rfind(bad + ": ", 0), 0u) << r.message();
 }
 
+// The fuzzer's findings (tests/fuzz/regressions): refused by the check, and by read_frame
+// with the same message.
 // A chunk table that points into the headers passes the walk (OpenEXR's classic reader
 // rebuilds or refuses it) but is reported, so that read_frame keeps to that reader: OIIO
 // 2.4.7's OpenEXR-core reader divides by zero on it (fuzz finding, tests/fuzz/regressions).
 TEST_F(ExrCheck, ChunkTablesPointingOutsideTheChunksAreReported)
 {
-    bool whole = false;
-    ASSERT_TRUE(check_exr_headers(ssdo_test::data_path("spheres.exr"), ro, &whole));
-    EXPECT_TRUE(whole);
+    bool core_ok = false;
+    ASSERT_TRUE(check_exr_headers(ssdo_test::data_path("spheres.exr"), ro, &core_ok));
+    EXPECT_TRUE(core_ok);
     expect_kept_from_core_reader("fpe-core-reader-offset-table-into-headers.exr", ro);
 }
 
